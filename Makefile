@@ -42,7 +42,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 bench: $(STAMP)
-	$(PY) -m dostudy.bench
+	$(PY) benchmarks/synthesis_bench.py
 
 # Run the study, then render it: env -> notebooks (in _toc.yml order, in place, writing
 # book/recordings/*.rrd) -> staged Rerun viewer -> jupyter-book build with zero warnings.

@@ -18,8 +18,8 @@ augmented matrix.  The discrete model is then run by a compiled filter:
 Each fast form is checked against the state-space frequency response of the discrete
 model at build time (``check_rtol``); a failed check raises :class:`SimulationError`.
 
-Sampling rate: ``fs_hz`` (default :data:`DEFAULT_FS_HZ` = 200 kHz, 34 times the 5.93 kHz
-resonance, so that the resonance is well resolved in the time responses and in the PSD).
+Sampling rate: ``fs_hz`` [Hz], always given by the caller (the HDD study chooses 200 kHz, 34
+times the 5.93 kHz resonance, in :class:`dostudy.studies.hdd.config.StudyConfig`).
 """
 
 from __future__ import annotations
@@ -31,15 +31,14 @@ import numpy as np
 from scipy import linalg, signal
 
 from .errors import InvalidParameterError, ModelError, SimulationError
-from .params import check_positive
+from .lti.convert import as_ss
+from .lti.realize import diagonal_balance
+from .validation import check_positive
 
 __all__ = [
-    "DEFAULT_FS_HZ",
-    "DEFAULT_SEED",
     "HOLDS",
     "METHODS",
     "DISTURBANCE_KINDS",
-    "balance",
     "discretize",
     "DiscreteFilter",
     "make_filter",
@@ -50,51 +49,14 @@ __all__ = [
     "disturbance_shape",
 ]
 
-#: Default sampling rate [Hz].
-DEFAULT_FS_HZ = 200_000.0
-#: Fixed seed of the random disturbances.
-DEFAULT_SEED = 20200914
+#: Input holds between samples.
 HOLDS = ("zoh", "foh")
 METHODS = ("schur", "sos", "loop")
 #: Spectra of the random disturbance (interpretation (d)).
 DISTURBANCE_KINDS = ("white", "pink", "band_limited")
 
 
-def _as_ss(sys) -> control.StateSpace:
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    if not isinstance(sys, control.StateSpace):
-        raise ModelError(f"need a control.StateSpace or TransferFunction, got {type(sys).__name__}")
-    if sys.dt not in (0, None):
-        raise ModelError(f"need a continuous-time model (dt=0), got dt={sys.dt}")
-    for m in (sys.A, sys.B, sys.C, sys.D):
-        if not np.all(np.isfinite(np.asarray(m, dtype=float))):
-            raise InvalidParameterError("the model contains NaN or inf")
-    return sys
-
-
-def balance(sys) -> control.StateSpace:
-    """Diagonal state scaling ``D^-1 A D`` (:func:`scipy.linalg.matrix_balance`), same I/O map.
-
-    Interconnected loops mix states of very different scales (``||A||`` up to 1e10 for the
-    DO loop); balancing first keeps the exact discretization and the fast forms accurate.
-    """
-    s = _as_ss(sys)
-    A = np.asarray(s.A, dtype=float)
-    if A.shape[0] == 0:
-        return s
-    Ab, (sc, _) = linalg.matrix_balance(A, permute=False, separate=True)
-    return control.ss(
-        Ab,
-        np.asarray(s.B) / sc[:, None],
-        np.asarray(s.C) * sc[None, :],
-        s.D,
-        inputs=s.input_labels,
-        outputs=s.output_labels,
-    )
-
-
-def discretize(sys, fs_hz: float = DEFAULT_FS_HZ, *, hold: str = "zoh") -> control.StateSpace:
+def discretize(sys, fs_hz: float, *, hold: str = "zoh") -> control.StateSpace:
     """Exact discretization of a continuous-time LTI model for a held input.
 
     ZOH: ``A_d = e^{A T}``, ``B_d = int_0^T e^{A t} dt B`` from
@@ -122,7 +84,7 @@ def discretize(sys, fs_hz: float = DEFAULT_FS_HZ, *, hold: str = "zoh") -> contr
 
 def _discretize(sys, fs_hz: float, hold: str) -> tuple[control.StateSpace, np.ndarray]:
     """Exact discretization; also returns ``B_1`` (FOH state offset, zeros for ZOH)."""
-    s = _as_ss(sys)
+    s = as_ss(sys)
     fs = check_positive("fs_hz", fs_hz)
     if hold not in HOLDS:
         raise InvalidParameterError(f"unknown hold {hold!r}; use one of {HOLDS}")
@@ -326,7 +288,7 @@ def _run_schur_drive(T, c, d, blocks, drive, u) -> np.ndarray:
 
 def make_filter(
     sys,
-    fs_hz: float = DEFAULT_FS_HZ,
+    fs_hz: float,
     *,
     hold: str = "zoh",
     method: str = "schur",
@@ -361,14 +323,14 @@ def make_filter(
     SimulationError
         The fast form is not accurate to ``check_rtol``: use another ``method``.
     """
-    csys = _as_ss(sys)
+    csys = as_ss(sys)
     if csys.ninputs != 1 or csys.noutputs != 1:
         raise ModelError(f"make_filter needs a SISO model, got {csys.noutputs}x{csys.ninputs}")
     if method not in METHODS:
         raise InvalidParameterError(f"unknown method {method!r}; use one of {METHODS}")
     check_rtol = check_positive("check_rtol", check_rtol)
     fs = check_positive("fs_hz", fs_hz)
-    csys = balance(csys)
+    csys = diagonal_balance(csys)
     dsys, B1 = _discretize(csys, fs, hold)
     x0_gain = -B1[:, 0] if hold == "foh" and np.any(B1) else None
     if method == "sos" and x0_gain is not None:
@@ -435,7 +397,7 @@ def _pair_conjugates(r: np.ndarray) -> np.ndarray:
 def simulate(
     sys,
     u: np.ndarray,
-    fs_hz: float = DEFAULT_FS_HZ,
+    fs_hz: float,
     *,
     hold: str = "zoh",
     method: str = "schur",
@@ -463,7 +425,7 @@ def simulate(
     dict
         Output name -> response samples (same length as ``u``).
     """
-    s = _as_ss(sys)
+    s = as_ss(sys)
     if s.ninputs != 1:
         raise ModelError(f"simulate needs a single-input model, got {s.ninputs} inputs")
     names = list(s.output_labels)
@@ -479,7 +441,7 @@ def simulate(
     return out
 
 
-def time_vector(duration_s: float, fs_hz: float = DEFAULT_FS_HZ) -> np.ndarray:
+def time_vector(duration_s: float, fs_hz: float) -> np.ndarray:
     """Sample instants ``k / fs_hz`` [s], ``k = 0 .. round(duration_s fs_hz) - 1``."""
     dur = check_positive("duration_s", duration_s)
     fs = check_positive("fs_hz", fs_hz)
@@ -527,10 +489,10 @@ def disturbance_shape(
 
 def random_disturbance(
     n: int,
-    fs_hz: float = DEFAULT_FS_HZ,
+    fs_hz: float,
     *,
     kind: str = "white",
-    seed: int = DEFAULT_SEED,
+    seed: int,
     std: float = 1.0,
     **shape_kw,
 ) -> np.ndarray:

@@ -308,7 +308,7 @@ def _check_viewers(
 def _recording_identity(rec_file: Path) -> str | None:
     """``Recording:<application_id>:<recording_id>`` as the viewer names a loaded recording."""
     from dostudy.errors import RecordingError
-    from dostudy.recording import read_recording
+    from dostudy.io.recording import read_recording
 
     try:
         c = read_recording(rec_file)

@@ -24,7 +24,7 @@ DEFAULT_DEST = ROOT / "book" / "_extra" / "rerun-viewer"
 
 def is_current(dest: Path) -> bool:
     """True when ``dest`` holds every viewer file and its VERSION equals the installed rerun-sdk."""
-    from dostudy.recording import VIEWER_FILES
+    from viewer import VIEWER_FILES  # tools/viewer.py (this script runs from tools/)
 
     version = dest / "VERSION"
     if not version.is_file() or any(not (dest / f).is_file() for f in VIEWER_FILES):
@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
         version = importlib.metadata.version("rerun-sdk")
         print(f"==> rerun viewer: already staged in {args.dest} (rerun-sdk {version})")
         return 0
-    from dostudy.recording import stage_web_viewer
+    from viewer import stage_web_viewer
 
     t0 = time.perf_counter()
     out = stage_web_viewer(args.dest)

@@ -1,41 +1,31 @@
-"""H-infinity synthesis for the Q filter of Kim & Suh (2020): norm, plant (eq. 12), LMI, design.
+"""H-infinity synthesis of the Q filter of Kim & Suh (2020): plant (eq. 12), LMI and Riccati, design.
 
-Modules: :mod:`.hinfnorm` (H-infinity norm), :mod:`.plant` (fictitious plant, eq. 12),
-:mod:`.lmi` (verified LMI synthesis), :mod:`.design` (Q filter, Theorem 1). The Riccati
-reference (:mod:`.riccati`, optional, needs slycot) is re-exported when present.
+* :mod:`.plant` -- the fictitious plant ``P_id P_n^-1`` (eq. 3) and the partitioned plant of
+  eq. (12) (:class:`GeneralizedPlant`, with its own :meth:`~GeneralizedPlant.lft`);
+* :mod:`.loop_shift` -- ``K (I - D22 K)^-1`` and ``Q/(1 - Q)`` (one home);
+* :mod:`.lmi` -- the verified LMI route (the paper's, eq. 13);
+* :mod:`.riccati` -- the SLICOT Riccati reference (optional, needs slycot);
+* :mod:`.design` -- :func:`design_q`: the certified Q filter and Theorem 1.
+
+Imports :mod:`dostudy.lti` and :mod:`dostudy.models`.
 """
 
 from .design import QDesign, Theorem1Check, closed_loop_maps, design_q, theorem1_check
-from .hinfnorm import HinfNormResult, hinf_norm, hinf_norm_details, is_hurwitz, sigma_max, spectral_abscissa
-from .lmi import HinfSynResult, closed_loop, hinfsyn_lmi, shift_controller, unshift_controller
-from .plant import (
-    GeneralizedPlant,
-    balance_realization,
-    check_detectable,
-    check_stabilizable,
-    fictitious_plant,
-    generalized_plant,
-    siso_realization,
-)
+from .lmi import HinfSynResult, hinfsyn_lmi
+from .loop_shift import WELLPOSED_TOL, shift_controller, shifted_q, unshift_controller
+from .plant import GeneralizedPlant, check_detectable, check_stabilizable, fictitious_plant, generalized_plant
 
 __all__ = [
-    "HinfNormResult",
-    "hinf_norm",
-    "hinf_norm_details",
-    "is_hurwitz",
-    "sigma_max",
-    "spectral_abscissa",
     "GeneralizedPlant",
-    "balance_realization",
     "check_detectable",
     "check_stabilizable",
     "fictitious_plant",
     "generalized_plant",
-    "siso_realization",
     "HinfSynResult",
-    "closed_loop",
     "hinfsyn_lmi",
+    "WELLPOSED_TOL",
     "shift_controller",
+    "shifted_q",
     "unshift_controller",
     "QDesign",
     "Theorem1Check",
@@ -46,7 +36,7 @@ __all__ = [
 
 
 def __getattr__(name):
-    # optional Riccati reference (owned by another module; absent or failing import is not fatal)
+    # optional Riccati reference (absent or failing import is not fatal)
     try:
         from . import riccati as _riccati
     except Exception as exc:  # noqa: BLE001 - an optional module may fail for any reason

@@ -17,10 +17,11 @@ import control
 import numpy as np
 
 from ..errors import InvalidParameterError, VerificationError
-from ..modelling import mirrored_model
-from .hinfnorm import spectral_abscissa
-from .lmi import HinfSynResult, closed_loop, hinfsyn_lmi
-from .plant import CANCEL_RTOL, GeneralizedPlant, fictitious_plant, generalized_plant, siso_realization
+from ..lti.hinfnorm import spectral_abscissa
+from ..lti.realize import cascade_realization
+from ..models.classify import mirrored_model
+from .lmi import HinfSynResult, hinfsyn_lmi, make_options
+from .plant import CANCEL_RTOL, GeneralizedPlant, fictitious_plant, generalized_plant
 
 __all__ = ["Theorem1Check", "QDesign", "design_q", "closed_loop_maps", "theorem1_check"]
 
@@ -65,6 +66,9 @@ class QDesign:
         The LMI synthesis result (``gamma_opt``, times, conditioning, ...).
     theorem1 : Theorem1Check
         Stability of the loop between ``P`` and ``Q``.
+    stable_q_fallback : bool
+        ``stable_q="prefer"`` found no stable Q on the synthesis ladder and the unconstrained
+        design was returned (read from ``synthesis.diagnostics``).
     """
 
     Q: control.StateSpace
@@ -75,15 +79,20 @@ class QDesign:
     synthesis: HinfSynResult
     theorem1: Theorem1Check
 
+    @property
+    def stable_q_fallback(self) -> bool:
+        """``True`` when the stable-Q preference fell back to the unconstrained design."""
+        return bool(self.synthesis.diagnostics.stable_q_fallback)
+
 
 def _unit_weight_plant(P) -> GeneralizedPlant:
     # eq. (12) with W1 = W2 = 1: z1 = w - u_Q, z2 = -u_Q, states of P only
-    return generalized_plant(siso_realization(P, "P"), 1.0, 1.0)
+    return generalized_plant(cascade_realization(P, "P"), 1.0, 1.0)
 
 
 def theorem1_check(P, Q: control.StateSpace) -> Theorem1Check:
     """Poles of the loop ``u_Q = Q y``, ``y = P (w - u_Q) + u_Q`` (eq. 11) and their stability."""
-    cl = closed_loop(_unit_weight_plant(P), Q)
+    cl = _unit_weight_plant(P).lft(Q)
     A = np.asarray(cl.A, dtype=float)
     poles = np.linalg.eigvals(A) if A.size else np.array([], dtype=complex)
     sa = spectral_abscissa(A)
@@ -99,7 +108,7 @@ def closed_loop_maps(P, Q: control.StateSpace) -> tuple[control.StateSpace, cont
         ``E: w -> w - u_Q = (1 - Q) / (1 - Q + Q P)`` and
         ``U: w -> u_Q = Q P / (1 - Q + Q P)``.
     """
-    cl = closed_loop(_unit_weight_plant(P), Q)
+    cl = _unit_weight_plant(P).lft(Q)
     E = cl[0, 0]
     U = -cl[1, 0]
     return E, U
@@ -109,22 +118,31 @@ STABLE_Q_CHOICES = ("prefer", "require", "ignore")
 
 
 def _synthesize_q(G, stable_q: str, synthesis_options: dict):
-    """Run the LMI synthesis with the stable-Q policy of :func:`design_q`."""
+    """Run the LMI synthesis with the stable-Q policy of :func:`design_q`.
+
+    ``synthesis_options`` are the keywords of :func:`design_q`: field names of
+    :class:`~dostudy.synthesis.lmi.LmiOptions` and optionally ``options=LmiOptions(...)``; they
+    are merged into one validated options object before any solve (an unknown name raises
+    :class:`~dostudy.errors.InvalidParameterError`). An explicit ``require_stable_controller``
+    keyword, or ``require_stable_controller=True`` in ``options``, overrides ``stable_q``.
+    """
     if stable_q not in STABLE_Q_CHOICES:
         raise InvalidParameterError(f"stable_q must be one of {STABLE_Q_CHOICES}, got {stable_q!r}")
-    if "require_stable_controller" in synthesis_options or stable_q == "ignore":
-        return hinfsyn_lmi(G, **synthesis_options)
+    overrides = dict(synthesis_options)
+    options = make_options(overrides.pop("options", None), **overrides)
+    explicit = "require_stable_controller" in synthesis_options or options.require_stable_controller
+    if explicit or stable_q == "ignore":
+        return hinfsyn_lmi(G, options=options)
     try:
-        return hinfsyn_lmi(G, require_stable_controller=True, **synthesis_options)
+        return hinfsyn_lmi(G, options=options, require_stable_controller=True)
     except VerificationError:
         # No stable Q on the ladder: for an unstable fictitious plant a stable stabilizing
         # controller need not exist at all (parity interlacing), so "prefer" falls back to
-        # the unconstrained design; its diagnostics say so (info["stable_q_fallback"]).
+        # the unconstrained design; its diagnostics say so (a new, flagged result: results
+        # are immutable).
         if stable_q == "require":
             raise
-    res = hinfsyn_lmi(G, **synthesis_options)
-    res.info["stable_q_fallback"] = True
-    return res
+    return hinfsyn_lmi(G, options=options).replace_diagnostics(stable_q_fallback=True)
 
 
 INVERSE_MODEL_CHOICES = ("exact", "allpass")

@@ -18,19 +18,24 @@ companion form is badly conditioned on the HDD data, see FIELD-NOTES).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import control
 import numpy as np
 import scipy.linalg
 
-from ..errors import ImproperModelError, InvalidParameterError, ModelError, NotStabilizableError
-from ..modelling import as_siso_tf, tf_coefficients
+from ..errors import (
+    ImproperModelError,
+    InvalidParameterError,
+    ModelError,
+    NotStabilizableError,
+    VerificationError,
+)
+from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients
+from ..lti.realize import cascade_from_roots, cascade_realization
 
 __all__ = [
     "GeneralizedPlant",
-    "siso_realization",
     "fictitious_plant",
     "generalized_plant",
     "check_stabilizable",
@@ -167,6 +172,50 @@ class GeneralizedPlant:
     def D22(self) -> np.ndarray:
         return self.D[self.nz :, self.nw :]
 
+    def lft(self, K: control.StateSpace, *, cond_limit: float = 1e12) -> control.StateSpace:
+        """Closed loop ``w -> z`` with ``u = K y`` (the lower LFT, ``D22`` included).
+
+        Parameters
+        ----------
+        K : control.StateSpace
+            Controller with ``ny`` inputs and ``nu`` outputs.
+        cond_limit : float
+            ``I - D_K D22`` with a larger condition number counts as singular.
+
+        Raises
+        ------
+        VerificationError
+            The loop is not well posed (``I - D_K D22`` singular).
+
+        Examples
+        --------
+        >>> import control
+        >>> G = GeneralizedPlant(control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]]),
+        ...                      nw=1, nu=1, nz=1, ny=1)
+        >>> G.lft(control.ss([], [], [], [[-1.0]])).A
+        array([[-2.]])
+        """
+        A, B1, B2 = self.A, self.B1, self.B2
+        C1, C2 = self.C1, self.C2
+        D11, D12, D21, D22 = self.D11, self.D12, self.D21, self.D22
+        if K.ninputs != self.ny or K.noutputs != self.nu:
+            raise InvalidParameterError(
+                f"K must have {self.ny} input(s) and {self.nu} output(s), got {K.ninputs} and {K.noutputs}"
+            )
+        Ak, Bk, Ck, Dk = ss_matrices(K)
+        M = np.eye(self.nu) - Dk @ D22
+        if np.linalg.cond(M) > cond_limit:
+            raise VerificationError(
+                "the loop u = K y is not well posed: I - D_K D22 is singular; change the controller feedthrough"
+            )
+        R = np.linalg.solve(M, np.eye(self.nu))
+        S = np.eye(self.ny) + D22 @ R @ Dk
+        Acl = np.block([[A + B2 @ R @ Dk @ C2, B2 @ R @ Ck], [Bk @ S @ C2, Ak + Bk @ D22 @ R @ Ck]])
+        Bcl = np.vstack([B1 + B2 @ R @ Dk @ D21, Bk @ S @ D21])
+        Ccl = np.hstack([C1 + D12 @ R @ Dk @ C2, D12 @ R @ Ck])
+        Dcl = D11 + D12 @ R @ Dk @ D21
+        return control.ss(Acl, Bcl, Ccl, Dcl)
+
     def check_assumptions(self, tol: float = PBH_TOL) -> None:
         """Raise :class:`NotStabilizableError` unless ``(A, B2)`` is stabilizable and
         ``(C2, A)`` detectable (PBH tests, see :func:`check_stabilizable`)."""
@@ -224,178 +273,6 @@ def check_detectable(C, A, *, tol: float = PBH_TOL) -> None:
     _pbh(A.T, C.T, tol, "(C2, A) is not detectable", "unobservable from y")
 
 
-# --------------------------------------------------------------------------------------
-# realizations
-# --------------------------------------------------------------------------------------
-def _group(roots: np.ndarray) -> list[np.ndarray]:
-    """Real roots and conjugate pairs (one group each), sorted by magnitude."""
-    roots = np.asarray(roots, dtype=complex)
-    is_real = np.abs(roots.imag) <= 1e-10 * np.abs(roots)
-    real = sorted(float(r.real) for r in roots[is_real])
-    upper = sorted(roots[~is_real & (roots.imag > 0)], key=abs)
-    if int(np.sum(~is_real & (roots.imag < 0))) != len(upper):
-        raise ModelError("roots do not come in conjugate pairs: the polynomial has complex coefficients")
-    groups: list[np.ndarray] = [np.array([r, np.conj(r)]) for r in upper]
-    groups += [np.array([complex(r)]) for r in real]
-    return sorted(groups, key=lambda g: float(np.max(np.abs(g))))
-
-
-def _sections(zeros: np.ndarray, poles: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Split ``prod(s - z) / prod(s - p)`` into proper sections of order <= 2 (monic polys)."""
-    pg = _group(poles)
-    zg = _group(zeros)
-
-    def merge_reals(groups):
-        pairs = [g for g in groups if g.size == 2]
-        singles = [g for g in groups if g.size == 1]
-        while len(singles) >= 2:
-            pairs.append(np.concatenate([singles.pop(0), singles.pop(0)]))
-        return sorted(pairs, key=lambda g: float(np.max(np.abs(g)))), singles
-
-    ppairs, psingle = merge_reals(pg)
-    zpairs, zsingle = merge_reals(zg)
-    secs_p = ppairs + psingle
-    secs_z: list[list[complex]] = [[] for _ in secs_p]
-    cap = [g.size for g in secs_p]
-    for zgroup in zpairs + zsingle:  # pairs first, nearest magnitude with enough capacity
-        mag = float(np.max(np.abs(zgroup)))
-        ok = [i for i in range(len(secs_p)) if cap[i] >= zgroup.size]
-        if not ok:  # only when a pair must be split over two first-order capacities
-            for z in zgroup:
-                i = min((i for i in range(len(secs_p)) if cap[i] >= 1),
-                        key=lambda i: abs(np.log(max(np.max(np.abs(secs_p[i])), 1e-300) / max(mag, 1e-300))))
-                secs_z[i].append(complex(z))
-                cap[i] -= 1
-            continue
-        i = min(ok, key=lambda i: abs(np.log(max(np.max(np.abs(secs_p[i])), 1e-300) / max(mag, 1e-300))))
-        secs_z[i] += list(zgroup)
-        cap[i] -= zgroup.size
-    out = []
-    for p, z in zip(secs_p, secs_z, strict=True):
-        den = np.real(np.poly(p))
-        num = np.real(np.poly(np.asarray(z))) if z else np.array([1.0])
-        out.append((num, den))
-    return out
-
-
-def _section_ss(num: np.ndarray, den: np.ndarray):
-    """Scaled controllable-form realization of a proper section ``num/den`` (monic den, order 1 or 2)."""
-    n = len(den) - 1
-    num = np.concatenate([np.zeros(n + 1 - len(num)), num])
-    d = num[0]
-    rem = num[1:] - d * den[1:]  # strictly proper remainder, coefficients s^(n-1) .. s^0
-    if n == 1:
-        A = np.array([[-den[1]]])
-        B = np.array([[1.0]])
-        C = np.array([[rem[0]]])
-    else:
-        a1, a0 = den[1], den[2]
-        w = math.sqrt(abs(a0)) if a0 != 0 else max(abs(a1), 1.0)
-        # x1' = w x1, x2 = dx1/dt
-        A = np.array([[0.0, w], [-a0 / w, -a1]])
-        B = np.array([[0.0], [1.0]])
-        C = np.array([[rem[1] / w, rem[0]]])
-    return A, B, C, np.array([[d]])
-
-
-def _cascade(gain: float, zeros, poles) -> control.StateSpace:
-    zeros = np.asarray(zeros, dtype=complex)
-    poles = np.asarray(poles, dtype=complex)
-    if zeros.size > poles.size:
-        raise ImproperModelError("more zeros than poles: improper")
-    if poles.size == 0:
-        return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[gain]])
-    secs = [_section_ss(nu, de) for nu, de in _sections(zeros, poles)]
-    g = abs(gain) ** (1.0 / len(secs))
-    A = np.zeros((0, 0))
-    B = np.zeros((0, 1))
-    C = np.zeros((1, 0))
-    D = np.array([[1.0]])
-    for k, (a, b, c, d) in enumerate(secs):
-        sg = math.copysign(1.0, gain) if k == 0 else 1.0
-        b = b * math.sqrt(g) * sg
-        c = c * math.sqrt(g)
-        d = d * g * sg
-        # series: new section driven by the output of the previous cascade
-        nA = A.shape[0]
-        A = np.block([[A, np.zeros((nA, a.shape[0]))], [b @ C, a]])
-        B = np.vstack([B, b @ D])
-        C = np.hstack([d @ C, c])
-        D = d @ D
-    if gain == 0.0:
-        return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[0.0]])
-    A, B, C, _ = balance_realization(A, B, C)
-    return control.ss(A, B, C, D)
-
-
-def balance_realization(A, B, C, *, sweeps: int = 20):
-    """Diagonal similarity ``x = T x'`` equalizing the row and column norms of each state.
-
-    Osborne-type balancing of the state part of ``[[A, B], [C, 0]]``: for each state
-    ``i`` the off-diagonal norm of row ``i`` of ``[A, B]`` is made equal to that of
-    column ``i`` of ``[A; C]``. The transfer function is unchanged.
-
-    Returns
-    -------
-    A', B', C', t : numpy.ndarray
-        ``A' = T^-1 A T``, ``B' = T^-1 B``, ``C' = C T`` with ``T = diag(t)``.
-    """
-    A = np.array(A, dtype=float)
-    B = np.array(B, dtype=float)
-    C = np.array(C, dtype=float)
-    n = A.shape[0]
-    t = np.ones(n)
-    for _ in range(sweeps):
-        changed = False
-        for i in range(n):
-            r = math.sqrt(float(np.sum(A[i, :] ** 2) - A[i, i] ** 2 + np.sum(B[i, :] ** 2)))
-            c = math.sqrt(float(np.sum(A[:, i] ** 2) - A[i, i] ** 2 + np.sum(C[:, i] ** 2)))
-            if r == 0.0 or c == 0.0:
-                continue
-            f = math.sqrt(r / c)
-            if abs(math.log(f)) > 1e-3:
-                changed = True
-                # x_i = f x'_i: row i divided by f, column i multiplied by f
-                A[i, :] /= f
-                A[:, i] *= f
-                B[i, :] /= f
-                C[:, i] *= f
-                t[i] *= f
-        if not changed:
-            break
-    return A, B, C, t
-
-
-def siso_realization(sys, name: str = "model") -> control.StateSpace:
-    """A minimal, well-scaled state-space realization of a proper SISO model.
-
-    A :class:`control.TransferFunction` is realized as a cascade of first- and
-    second-order sections (scaled controllable form, poles grouped in increasing
-    magnitude); a :class:`control.StateSpace` is returned unchanged after checks.
-
-    Raises
-    ------
-    NotSISOError, InvalidParameterError, ModelError
-        From :func:`dostudy.modelling.as_siso_tf`.
-    ImproperModelError
-        The model has more zeros than poles.
-    """
-    tfm = as_siso_tf(sys, name)
-    num, den = tf_coefficients(tfm)
-    if len(num) > len(den):
-        raise ImproperModelError(
-            f"{name} is improper (relative degree {len(den) - len(num)}); only proper models can be realized"
-        )
-    if isinstance(sys, control.StateSpace):
-        return sys
-    if np.all(num == 0):
-        return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[0.0]])
-    gain = num[0] / den[0]
-    zeros = np.roots(num) if len(num) > 1 else np.array([])
-    poles = np.roots(den) if len(den) > 1 else np.array([])
-    return _cascade(gain, zeros, poles)
-
-
 def _cancel(zeros: np.ndarray, poles: np.ndarray, rtol: float):
     zeros = list(np.asarray(zeros, dtype=complex))
     poles = list(np.asarray(poles, dtype=complex))
@@ -423,7 +300,7 @@ def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.
     accurate than factoring the product). A zero and a pole cancel when
     ``|z - p| <= cancel_rtol * max(|z|, |p|)``, so that for ``P_id = P_n P_r`` the
     result is ``P_r`` even when ``P_n`` is unstable or non-minimum phase. The result
-    is realized by :func:`siso_realization` (cascade of sections).
+    is realized by :func:`dostudy.lti.realize.cascade_realization` (cascade of sections).
 
     Parameters
     ----------
@@ -473,11 +350,11 @@ def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.
     poles = np.concatenate([rts(did), rts(nn)])
     gain = (nid[0] * dn[0]) / (did[0] * nn[0])
     zeros, poles, _ = _cancel(zeros, poles, cancel_rtol)
-    return _cascade(float(gain), zeros, poles)
+    return cascade_from_roots(float(gain), zeros, poles)
 
 
 def _siso_mats(sys, name):
-    r = siso_realization(sys, name)
+    r = cascade_realization(sys, name)
     n = r.nstates
     return _mat(r.A, n, n), _mat(r.B, n, 1), _mat(r.C, 1, n), _mat(r.D, 1, 1)
 

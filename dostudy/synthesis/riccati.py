@@ -39,7 +39,7 @@ from ..errors import (
     RiccatiError,
     RiccatiTimeoutError,
 )
-from .hinfnorm import hinf_norm, spectral_abscissa
+from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from .plant import GeneralizedPlant
 
 __all__ = [

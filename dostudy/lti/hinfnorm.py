@@ -24,11 +24,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control
 import numpy as np
 import scipy.linalg
 
-from ..errors import InvalidParameterError, ModelError
+from ..errors import InvalidParameterError
+from .convert import as_ss
 
 __all__ = ["hinf_norm", "spectral_abscissa", "is_hurwitz", "sigma_max", "HinfNormResult"]
 
@@ -51,19 +51,6 @@ class HinfNormResult:
     norm: float
     frequency: float
     iterations: int
-
-
-def _as_ss(sys) -> control.StateSpace:
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    if not isinstance(sys, control.StateSpace):
-        raise ModelError(f"expected a control.StateSpace or TransferFunction, got {type(sys).__name__}")
-    if sys.dt not in (0, None):
-        raise ModelError(f"hinf_norm handles continuous-time systems only (dt=0), got dt={sys.dt}")
-    for name in ("A", "B", "C", "D"):
-        if not np.all(np.isfinite(np.asarray(getattr(sys, name), dtype=float))):
-            raise InvalidParameterError(f"system matrix {name} contains NaN or inf; give finite matrices")
-    return sys
 
 
 def spectral_abscissa(A) -> float:
@@ -195,7 +182,7 @@ def hinf_norm_details(
         raise InvalidParameterError(f"imag_tol must be in (0, 1e-2), got {imag_tol!r}")
     if max_iter < 1 or n_grid < 0:
         raise InvalidParameterError("max_iter must be >= 1 and n_grid >= 0")
-    sys = _as_ss(sys)
+    sys = as_ss(sys, "sys")
     A = np.atleast_2d(np.asarray(sys.A, dtype=float)).reshape(sys.nstates, sys.nstates)
     B = np.asarray(sys.B, dtype=float).reshape(sys.nstates, sys.ninputs)
     C = np.asarray(sys.C, dtype=float).reshape(sys.noutputs, sys.nstates)

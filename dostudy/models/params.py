@@ -1,7 +1,9 @@
 """Frozen, validated parameter sets of the study (Tables 1 and 2 of Kim & Suh, 2020).
 
-The numbers live in human-readable TOML files under ``data/``; this module reads
-them into frozen dataclasses whose constructors check every value.
+The numbers live in human-readable TOML files under the repository's ``data/``; the
+package ships the same files (``dostudy/models/data/``, links to them in the source tree,
+copied into a built wheel), so an installed ``dostudy`` reads them through
+:mod:`importlib.resources`.  Frozen dataclasses check every value.
 """
 
 from __future__ import annotations
@@ -9,41 +11,22 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
-from .errors import InvalidParameterError
+from ..errors import InvalidParameterError
+from ..validation import check_finite, check_positive
 
 __all__ = [
-    "DATA_DIR",
+    "PACKAGE_DATA",
     "HDDParameters",
     "WeightSpec",
     "load_hdd_parameters",
     "load_weight_specs",
-    "check_finite",
-    "check_positive",
 ]
 
-#: Folder of the data files shipped with the repository.
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
-
-
-def check_finite(name: str, value: float) -> float:
-    """Return ``float(value)`` or raise :class:`InvalidParameterError` if it is NaN/inf."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{name} must be a real number, got {value!r}") from exc
-    if not math.isfinite(v):
-        raise InvalidParameterError(f"{name} must be finite, got {v!r}")
-    return v
-
-
-def check_positive(name: str, value: float) -> float:
-    """Return ``float(value)`` or raise if it is not a finite positive number."""
-    v = check_finite(name, value)
-    if v <= 0.0:
-        raise InvalidParameterError(f"{name} must be > 0, got {v!r}")
-    return v
+#: The data files shipped inside the package (Tables 1 and 2).
+PACKAGE_DATA = resources.files("dostudy.models") / "data"
 
 
 @dataclass(frozen=True)
@@ -131,19 +114,37 @@ class WeightSpec:
         object.__setattr__(self, "n", int(self.n))
 
 
-def _read_toml(path: Path) -> dict:
-    with open(path, "rb") as fh:
-        return tomllib.load(fh)
+def _read_toml(path, default: str) -> dict:
+    source = Path(path) if path is not None else PACKAGE_DATA / default
+    try:
+        with source.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError as exc:
+        raise InvalidParameterError(f"parameter file {str(source)!r} not found: give an existing TOML path") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidParameterError(f"parameter file {str(source)!r} is not valid TOML: {exc}") from exc
+
+
+def _section(raw: dict, name: str, source: str) -> dict:
+    if name not in raw or not isinstance(raw[name], dict):
+        raise InvalidParameterError(f"{source} has no [{name}] table; see data/{source} for the layout")
+    return raw[name]
 
 
 def load_hdd_parameters(path: str | Path | None = None) -> HDDParameters:
-    """Read Table 1 from ``data/hdd_table1.toml`` (or ``path``)."""
-    path = Path(path) if path is not None else DATA_DIR / "hdd_table1.toml"
-    return HDDParameters(**_read_toml(path)["plant"])
+    """Read Table 1 from the shipped ``hdd_table1.toml`` (or ``path``).
+
+    Examples
+    --------
+    >>> round(load_hdd_parameters().resonance_frequency_hz)
+    5930
+    """
+    raw = _read_toml(path, "hdd_table1.toml")
+    return HDDParameters(**_section(raw, "plant", "hdd_table1.toml"))
 
 
 def load_weight_specs(path: str | Path | None = None) -> tuple[WeightSpec, WeightSpec]:
-    """Read Table 2 from ``data/weights_table2.toml`` (or ``path``): ``(W1, W2)`` specs."""
-    path = Path(path) if path is not None else DATA_DIR / "weights_table2.toml"
-    raw = _read_toml(path)
-    return WeightSpec(**raw["W1"]), WeightSpec(**raw["W2"])
+    """Read Table 2 from the shipped ``weights_table2.toml`` (or ``path``): ``(W1, W2)`` specs."""
+    raw = _read_toml(path, "weights_table2.toml")
+    return (WeightSpec(**_section(raw, "W1", "weights_table2.toml")),
+            WeightSpec(**_section(raw, "W2", "weights_table2.toml")))

@@ -23,8 +23,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import analysis, loops
-from .params import DATA_DIR
+from . import analyses as analysis
+from .analyses import response_hz
+from .config import CONFIG
 
 __all__ = [
     "STATUSES",
@@ -77,13 +78,13 @@ def _band(b) -> str:
 
 
 def _db_at(sys, f_hz: float) -> float:
-    return float(20 * np.log10(abs(loops.freqresp(sys, np.array([f_hz]))[0])))
+    return float(20 * np.log10(abs(response_hz(sys, np.array([f_hz]))[0])))
 
 
 def _cutoff_hz(sys, level_db: float, f_lo: float, f_hi: float) -> float:
     """Frequency [Hz] where ``|sys|`` crosses ``level_db`` (one crossing expected in range)."""
     f = np.logspace(math.log10(f_lo), math.log10(f_hi), 2000)
-    g = 20 * np.log10(np.abs(loops.freqresp(sys, f))) - level_db
+    g = 20 * np.log10(np.abs(response_hz(sys, f))) - level_db
     idx = np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))
     if idx.size == 0:
         return math.inf
@@ -95,7 +96,7 @@ def _cutoff_hz(sys, level_db: float, f_lo: float, f_hi: float) -> float:
 
 def _riccati_gamma(q_design) -> tuple[str, str]:
     try:
-        from .synthesis import riccati
+        from ...synthesis import riccati
 
         P = riccati.regularize(q_design.plant, 1e-4)
         r = riccati.riccati_hinfsyn(P, 1, 1, timeout=30)
@@ -104,7 +105,7 @@ def _riccati_gamma(q_design) -> tuple[str, str]:
         return "not computed", f"Riccati reference unavailable: {type(exc).__name__}: {exc}"
 
 
-def claims_table(*, pes_duration_s: float = 2.0, **interpretation) -> pd.DataFrame:
+def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretation) -> pd.DataFrame:
     """Every quantitative claim of Section 4 and its reproduction under one interpretation.
 
     Parameters
@@ -112,7 +113,7 @@ def claims_table(*, pes_duration_s: float = 2.0, **interpretation) -> pd.DataFra
     pes_duration_s : float
         Length of the random-disturbance simulation [s] for the accumulated PES.
     **interpretation
-        Options of :class:`dostudy.analysis.Interpretation` (defaults documented there).
+        Options of :class:`dostudy.studies.hdd.interpretation.Interpretation` (defaults documented there).
 
     Returns
     -------
@@ -209,7 +210,7 @@ def claims_table(*, pes_duration_s: float = 2.0, **interpretation) -> pd.DataFra
         n_r + "; the paper gives no Riccati value, the row checks the LMI optimum independently",
     )
     # residual disturbance at 10 Hz: |w - u_Q| / |w| of the Q loop (Section 2.3)
-    from .synthesis import closed_loop_maps
+    from ...synthesis.design import closed_loop_maps
 
     E, _ = closed_loop_maps(study.q_design.fictitious_plant, study.q_design.Q)
     res = 10 ** (_db_at(E, 10.0) / 20)
@@ -238,7 +239,7 @@ def claims_table(*, pes_duration_s: float = 2.0, **interpretation) -> pd.DataFra
         "u_Pin/d improved",
         "500 Hz - 3 kHz",
         _band(h["S_band_hz"]),
-        _status_band(h["S_band_hz"], (500.0, 3000.0)),
+        _status_band(h["S_band_hz"], CONFIG.paper_S_band_hz),
         f"|u_Pin/d| of the proposed DO below that of {ref_txt}; all bands: "
         f"{'; '.join(_band(b) for b in h['S_bands_hz']) or 'none'} {tag}",
     )
@@ -246,7 +247,7 @@ def claims_table(*, pes_duration_s: float = 2.0, **interpretation) -> pd.DataFra
         "y/d improved",
         "430 Hz - 3 kHz",
         _band(h["T_band_hz"]),
-        _status_band(h["T_band_hz"], (430.0, 3000.0)),
+        _status_band(h["T_band_hz"], CONFIG.paper_T_band_hz),
         f"against {ref_txt}; y = P_id u_Pin, so the ratio of y/d between two designs equals that of u_Pin/d "
         "and the two bands cannot differ (the paper's 500 Hz vs 430 Hz edges are mutually inconsistent) "
         f"{tag}",
@@ -276,9 +277,12 @@ def claims_table(*, pes_duration_s: float = 2.0, **interpretation) -> pd.DataFra
     return df
 
 
-def write_claims(path: str | Path | None = None, **kw) -> Path:
-    """Write :func:`claims_table` to CSV (default ``data/results/claims.csv``); returns the path."""
-    path = Path(path) if path is not None else DATA_DIR / "results" / "claims.csv"
+def write_claims(path: str | Path, **kw) -> Path:
+    """Write :func:`claims_table` to the CSV file ``path`` (the book reads ``data/results/claims.csv``).
+
+    Returns the path.
+    """
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     claims_table(**kw).to_csv(path, index=False)
     return path

@@ -44,7 +44,7 @@ def sp_weight(M_db: float, A_db: float, wb_hz: float, n: int = 1) -> control.Tra
 
 
 def weight_from_spec(spec: WeightSpec) -> control.TransferFunction:
-    """Eq. (2) for a validated :class:`~dostudy.params.WeightSpec`."""
+    """Eq. (2) for a validated :class:`~dostudy.models.params.WeightSpec`."""
     M = 10.0 ** (spec.M_db / 20.0)
     A = 10.0 ** (spec.A_db / 20.0)
     wb = 2.0 * math.pi * spec.wb_hz
@@ -60,6 +60,6 @@ def weight_from_spec(spec: WeightSpec) -> control.TransferFunction:
 
 
 def table2_weights() -> tuple[control.TransferFunction, control.TransferFunction]:
-    """``(W1, W2)`` of Table 2 (read from ``data/weights_table2.toml``)."""
+    """``(W1, W2)`` of Table 2 (read from the shipped ``weights_table2.toml``)."""
     s1, s2 = load_weight_specs()
     return weight_from_spec(s1), weight_from_spec(s2)

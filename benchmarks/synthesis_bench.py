@@ -1,6 +1,6 @@
 """Synthesis benchmark: our LMI route vs dkpy's LMI synthesizers vs the Riccati route.
 
-Run ``python -m dostudy.bench [--quick] [--repeats N] [--sizes 6,12,24,48] [--timeout S]``.
+Run ``python benchmarks/synthesis_bench.py [--quick] [--repeats N] [--sizes 6,12,24,48] [--timeout S]``.
 It writes ``data/benchmarks/synthesis.csv`` and ``synthesis.md`` (machine info, versions,
 table, target checks).
 
@@ -42,8 +42,8 @@ from pathlib import Path
 import control
 import numpy as np
 
-from .errors import InvalidParameterError
-from .synthesis.hinfnorm import hinf_norm, is_hurwitz
+from dostudy.errors import InvalidParameterError
+from dostudy.lti.hinfnorm import hinf_norm, is_hurwitz
 
 __all__ = ["Case", "hdd_case", "random_case", "run_benchmark", "main", "METHODS", "RICCATI_EPS"]
 
@@ -66,9 +66,8 @@ class Case:
 
 def hdd_case() -> Case:
     """The paper's HDD problem: eq. (12) for ``P = P_id / P_n`` with the Table 2 weights."""
-    from .modelling import hdd_models
-    from .synthesis.plant import fictitious_plant, generalized_plant
-    from .weights import table2_weights
+    from dostudy.models import hdd_models, table2_weights
+    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
 
     m = hdd_models()
     W1, W2 = table2_weights()
@@ -146,7 +145,7 @@ def _method_body(method: str, case: Case):
     P, ny, nu = case.P, case.nmeas, case.ncon
     t0 = time.perf_counter()
     if method in ("lmi", "lmi_optimal"):
-        from .synthesis.lmi import hinfsyn_lmi
+        from dostudy.synthesis.lmi import hinfsyn_lmi
 
         r = hinfsyn_lmi(P, ny, nu, mode="optimal" if method == "lmi_optimal" else None)
         return time.perf_counter() - t0, _mats(r.K), r.gamma_solver, f"gamma_opt={r.gamma_opt:.6g}"
@@ -161,7 +160,7 @@ def _method_body(method: str, case: Case):
             return dt, None, math.nan, f"dkpy returned None: {why}"
         return dt, _mats(K), float(g), ""
     if method in ("riccati_hinfsyn", "riccati_verified"):
-        from .synthesis.riccati import regularize, riccati_hinfsyn
+        from dostudy.synthesis.riccati import regularize, riccati_hinfsyn
 
         D = np.asarray(P.D, dtype=float)
         nw, nz = P.ninputs - nu, P.noutputs - ny
@@ -329,7 +328,7 @@ def run_benchmark(sizes=(6, 12, 24, 48), repeats: int = 3, big_repeats: int = 1,
     cases = [hdd_case()] + [random_case(n, seed) for n in sizes]
     reference = None
     try:
-        from .synthesis.riccati import riccati_reference
+        from dostudy.synthesis.riccati import riccati_reference
 
         reference = riccati_reference(hdd_case().P, 1, 1).gamma
         log(f"HDD Riccati reference gamma = {reference:.6g}")
@@ -376,7 +375,7 @@ def _write(rows, checks, info, out_dir: Path) -> None:
                 chk = "; ".join(f"{c['check']}: {c['result']}" for c in mine)
             w.writerow([_fmt(r.get(k)) for k in _COLS] + [chk])
     lines = ["# Synthesis benchmark", "",
-             "Written by `python -m dostudy.bench` (see `benchmarks/README.md`). Times are medians of the",
+             "Written by `python benchmarks/synthesis_bench.py` (see `benchmarks/README.md`). Times are medians of the",
              "runs column, measured inside a forked child (fork excluded); `gamma_verified` is the",
              "H-infinity norm of `P.lft(K)` recomputed with `dostudy.synthesis.hinfnorm.hinf_norm` on the",
              "original plant (inf if unstable).", "", "## Machine", ""]
@@ -401,7 +400,7 @@ def _write(rows, checks, info, out_dir: Path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m dostudy.bench", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python benchmarks/synthesis_bench.py", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="sizes 6,12, one run each, no file output")
     ap.add_argument("--repeats", type=int, default=3, help="runs per method for cases of <= 12 states")
     ap.add_argument("--big-repeats", type=int, default=1, help="runs per method for larger cases")

@@ -1,29 +1,6 @@
-"""Closed-loop analyses of the HDD example (Section 4, Figures 5, 7-11 of Kim & Suh, 2020).
+"""The analyses of Section 4 of Kim & Suh (2020) on the HDD study: Figures 5, 7-11 and the headline numbers.
 
-Three designs are compared on the identified plant ``P_id`` with the outer loop of eq. (28):
-no DO, the conventional DO of Section 2.1 (low-pass Q), and the proposed DO (H-infinity Q of
-eq. 13, realized by eq. 21 with the compensator of eq. 23).  The paper leaves several
-readings open; each is a named option of :class:`Interpretation` with a documented default:
-
-``metric_loop`` (a)
-    The open loop whose Nyquist curve the unified metric ``M`` (eq. 22) is maximized on:
-    ``"do"`` (default) the DO loop alone ``P_id C_DO`` -- Section 3.3 realizes the DO on its
-    own, before and independently of the outer controller; ``"total"`` the loop
-    ``P_id C_tot`` of the whole controller.
-``structure`` (b)
-    ``"parallel"`` (default) or ``"conventional"``, see :mod:`dostudy.loops`.
-``baseline_rule`` (c)
-    Bandwidth rule of the conventional Q (see :func:`dostudy.loops.baseline_bandwidth`);
-    default ``"w1_cutoff"`` (1 kHz).
-``disturbance`` (d)
-    Spectrum of the random disturbance: ``"white"`` (default; the paper names no spectrum),
-    ``"pink"`` or ``"band_limited"`` (:func:`dostudy.simulation.disturbance_shape`).
-``accumulation`` (e)
-    Accumulated PES as the cumulative variance ``int_0^f S_y`` (``"variance"``, default) or
-    its square root, the cumulative RMS (``"rms"``).
-``reference`` (f)
-    The design the proposed DO is compared with: ``"no_do"`` (default; the outer loop alone,
-    the design of Figure 5) or ``"conventional"``.
+Frequencies in [Hz] at this level (:func:`response_hz` converts for :mod:`dostudy.lti`).
 """
 
 from __future__ import annotations
@@ -33,219 +10,73 @@ import itertools
 import math
 from dataclasses import asdict, dataclass
 
-import control
 import numpy as np
 import pandas as pd
 from scipy import integrate, optimize, signal
 
-from . import loops, simulation
-from .errors import InvalidParameterError
-from .modelling import hdd_models
-from .weights import table2_weights
+from ... import simulation
+from ...do.metric import nyquist_metrics
+from ...errors import InvalidParameterError
+from ...lti.convert import as_ss
+from ...lti.freqresp import freqresp
+from ...lti.margins import loop_margins
+from ...lti.realize import diagonal_balance
+from .config import CONFIG
+from .interpretation import INTERPRETATION_OPTIONS
+from .pipeline import Study, build_study
 
 __all__ = [
-    "INTERPRETATION_OPTIONS",
-    "Interpretation",
-    "Study",
-    "build_study",
+    "MarginsHz",
+    "margins_hz",
+    "response_hz",
     "frequency_grid",
     "improvement_bands",
     "band_covering",
     "frequency_responses",
+    "loop_metrics",
     "welch_psd",
     "accumulated_pes",
     "PESResult",
     "pes_comparison",
     "fig9_time_responses",
-    "loop_metrics",
     "headline_figures",
     "interpretation_sweep",
 ]
 
-#: Every option of every interpretation; the first entry is the default.
-INTERPRETATION_OPTIONS: dict[str, tuple[str, ...]] = {
-    "metric_loop": ("do", "total"),
-    "structure": loops.STRUCTURES,
-    "baseline_rule": loops.BASELINE_RULES,
-    "disturbance": simulation.DISTURBANCE_KINDS,
-    "accumulation": ("variance", "rms"),
-    "reference": ("no_do", "conventional"),
-}
-
-#: Alpha of eq. (22) used in the HDD example.
-ALPHA = 0.5
-#: Search box of the compensator natural frequency [rad/s] (1 kHz .. 200 kHz).
-TAU_BOUNDS = (2 * math.pi * 1.0e3, 2 * math.pi * 2.0e5)
-#: Search box of the compensator damping ratio.
-ZETA_BOUNDS = (0.05, 1.0)
-
 
 @dataclass(frozen=True)
-class Interpretation:
-    """One reading of the paper's open points (see the module docstring for each option)."""
-
-    metric_loop: str = "do"
-    structure: str = "parallel"
-    baseline_rule: str = "w1_cutoff"
-    disturbance: str = "white"
-    accumulation: str = "variance"
-    reference: str = "no_do"
-
-    def __post_init__(self) -> None:
-        for name, allowed in INTERPRETATION_OPTIONS.items():
-            v = getattr(self, name)
-            if v not in allowed:
-                raise InvalidParameterError(f"{name}={v!r} is not an option; choose one of {allowed}")
-
-    @classmethod
-    def of(cls, **kw) -> Interpretation:
-        """Build from keyword options, rejecting unknown names."""
-        unknown = set(kw) - set(INTERPRETATION_OPTIONS)
-        if unknown:
-            raise InvalidParameterError(
-                f"unknown interpretation option(s) {sorted(unknown)}; known: {sorted(INTERPRETATION_OPTIONS)}"
-            )
-        return cls(**kw)
-
-    def label(self) -> str:
-        """Short text ``metric_loop=do, structure=parallel, ...``."""
-        return ", ".join(f"{k}={v}" for k, v in asdict(self).items())
-
-
-# --------------------------------------------------------------------------------------
-# the designs
-# --------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Study:
-    """The three designs and their loops, for one interpretation.
+class MarginsHz:
+    """The classical margins of an open loop in the study's unit (from :func:`dostudy.lti.margins.loop_margins`).
 
     Attributes
     ----------
-    models : dostudy.modelling.HDDModels
-    W1, W2 : control.TransferFunction
-        Weights of Table 2 (eq. 2).
-    outer : dostudy.loops.OuterLoop
-    q_design : object
-        Synthesis result (``.Q``, ``.Q_shifted``, ``.gamma``).
-    compensator : object
-        :class:`dostudy.metric.CompensatorOptimum` (eq. 23).
-    realization : object
-        :class:`dostudy.realization.DORealization` (eq. 21).
-    proposed, conventional : dostudy.loops.DisturbanceObserver
-    baseline_bandwidth_hz : float
-        Bandwidth of the conventional Q [Hz].
-    stability_limit : dostudy.loops.StabilityLimit
-        Bandwidth above which the conventional DO destabilizes the real loop.
-    loops : dict
-        ``"none"``, ``"conventional"``, ``"proposed"`` -> :class:`dostudy.loops.ClosedLoop`.
-    interpretation : Interpretation
+    crossover_hz : float
+        Lowest frequency where ``|L|`` falls through 1 [Hz] (``inf`` if none).
+    gm_db, gm_hz : float
+        Gain margin closest to 0 dB [dB] and its frequency [Hz].
+    pm_deg, pm_hz : float
+        Phase margin of smallest magnitude [deg] and its frequency [Hz].
     """
 
-    models: object
-    W1: object
-    W2: object
-    outer: loops.OuterLoop
-    q_design: object
-    compensator: object
-    realization: object
-    proposed: loops.DisturbanceObserver
-    conventional: loops.DisturbanceObserver
-    baseline_bandwidth_hz: float
-    stability_limit: loops.StabilityLimit
-    loops: dict
-    interpretation: Interpretation
+    crossover_hz: float
+    gm_db: float
+    gm_hz: float
+    pm_deg: float
+    pm_hz: float
 
 
-@functools.lru_cache(maxsize=1)
-def _base():
-    m = hdd_models()
-    W1, W2 = table2_weights()
-    outer = loops.outer_loop(m.P_n, m.P_id)
-    return m, W1, W2, outer
+def margins_hz(L) -> MarginsHz:
+    """:class:`MarginsHz` of the open loop ``L`` (negative feedback)."""
+    m = loop_margins(L)
+    to_hz = 1.0 / (2.0 * math.pi)
+    return MarginsHz(m.crossover_w * to_hz, m.gm_db, m.w_gm * to_hz, m.pm_deg, m.w_pm * to_hz)
 
 
-@functools.lru_cache(maxsize=1)
-def _q_design():
-    from .synthesis import design_q  # the synthesis engineer's entry point
-
-    m, W1, W2, _ = _base()
-    return design_q(m.P_id, m.P_n, W1, W2)
+def response_hz(sys, f_hz) -> np.ndarray:
+    """``sys(j 2 pi f)`` for ``f_hz`` [Hz]: :func:`dostudy.lti.freqresp.freqresp` in the study's unit."""
+    return freqresp(sys, 2.0 * math.pi * np.asarray(f_hz, dtype=float))
 
 
-@functools.lru_cache(maxsize=4)
-def _proposed(metric_loop: str, structure: str):
-    from . import metric, realization
-
-    m, _, _, outer = _base()
-    qd = _q_design()
-    Pid_ss = control.ss(m.P_id)
-
-    def open_loop(Ccomp):
-        r = realization.do_controller(qd, m.P_n, compensator=Ccomp)
-        if metric_loop == "do":
-            return r.open_loop(m.P_id)
-        do = loops.proposed_do(qd, m.P_n, Ccomp, realized=r)
-        if structure == "parallel":
-            return control.series(control.parallel(outer.C, r.C_DO), Pid_ss)
-        return loops.closed_loop(m.P_id, outer.C, do, structure=structure).L_total
-
-    d = 2  # relative degree of P_n (eq. 25)
-    opt = metric.optimize_compensator(
-        open_loop,
-        d,
-        tau_bounds=TAU_BOUNDS,
-        alpha=ALPHA,
-        zeta_bounds=ZETA_BOUNDS,
-        n_tau=12,
-        n_zeta=6,
-        n_starts=2,
-        local_maxfev=60,
-    )
-    real = realization.do_controller(qd, m.P_n, compensator=opt.compensator)
-    do = loops.proposed_do(qd, m.P_n, opt.compensator, realized=real)
-    return opt, real, do
-
-
-@functools.lru_cache(maxsize=4)
-def _stability_limit(structure: str) -> loops.StabilityLimit:
-    m, _, _, outer = _base()
-    return loops.conventional_do_stability_limit(m.P_n, m.P_id, outer.C, structure=structure)
-
-
-def build_study(**interpretation) -> Study:
-    """Design (cached) and interconnect the three loops for one interpretation.
-
-    Parameters
-    ----------
-    **interpretation
-        Options of :class:`Interpretation` (defaults documented there).
-
-    Returns
-    -------
-    Study
-    """
-    it = Interpretation.of(**interpretation)
-    m, W1, W2, outer = _base()
-    opt, real, prop = _proposed(it.metric_loop, it.structure)
-    lim = _stability_limit(it.structure)
-    bw = loops.baseline_bandwidth(
-        it.baseline_rule,
-        w1_cutoff_hz=1000.0,
-        outer_crossover_hz=outer.crossover_hz,
-        stability_limit_hz=lim.limit_hz,
-    )
-    conv = loops.conventional_do(m.P_n, bandwidth_hz=bw)
-    cls = {
-        "none": loops.closed_loop(m.P_id, outer.C),
-        "conventional": loops.closed_loop(m.P_id, outer.C, conv, structure=it.structure),
-        "proposed": loops.closed_loop(m.P_id, outer.C, prop, structure=it.structure),
-    }
-    return Study(m, W1, W2, outer, _q_design(), opt, real, prop, conv, bw, lim, cls, it)
-
-
-# --------------------------------------------------------------------------------------
-# frequency-domain comparisons
-# --------------------------------------------------------------------------------------
 def frequency_grid(f_min_hz: float = 1.0, f_max_hz: float = 1.0e5, n: int = 4000) -> np.ndarray:
     """Log-spaced frequency grid [Hz]."""
     if not (0 < f_min_hz < f_max_hz) or n < 2:
@@ -280,7 +111,7 @@ def improvement_bands(
 
     def g(fk):
         fk = np.atleast_1d(fk)
-        r = np.abs(loops.freqresp(new_sys, fk)) / np.abs(loops.freqresp(ref_sys, fk))
+        r = np.abs(response_hz(new_sys, fk)) / np.abs(response_hz(ref_sys, fk))
         return 20 * np.log10(r) + threshold_db
 
     vals = g(f)
@@ -334,7 +165,7 @@ def frequency_responses(study: Study, f_hz: np.ndarray | None = None) -> pd.Data
     out = {"f_hz": f}
 
     def db(sys):
-        return 20 * np.log10(np.abs(loops.freqresp(sys, f)))
+        return 20 * np.log10(np.abs(response_hz(sys, f)))
 
     for name, cl in study.loops.items():
         out[f"S_{name}_db"] = db(cl.transfer("u_Pin"))
@@ -347,25 +178,24 @@ def frequency_responses(study: Study, f_hz: np.ndarray | None = None) -> pd.Data
 
 
 def loop_metrics(study: Study) -> pd.DataFrame:
-    """Margins and ``r1``, ``r2``, ``M`` (eq. 22, ``alpha = 0.5``) of every open loop.
+    """Margins and ``r1``, ``r2``, ``M`` (eq. 22, ``alpha`` of the config) of every open loop.
 
-    Rows: ``outer`` (``P_id C``), ``total_<design>`` and ``do_<design>``.  Columns:
+    One margin engine (:func:`dostudy.do.metric.nyquist_metrics` on
+    :func:`dostudy.lti.margins.loop_margins`) gives every column.  Rows: ``outer``
+    (``P_id C``), ``total_<design>`` and ``do_<design>``.  Columns:
     ``loop, stable, crossover_hz, gm_db, pm_deg, r1, r2, M``.
     """
-    from . import metric
-
     rows = []
 
-    def add(name, L, stable):
-        nm = metric.nyquist_metrics(L, alpha=ALPHA)
-        mg = loops.stability_margins(L)
+    def add(name, L, stable=None):
+        nm = nyquist_metrics(L, alpha=CONFIG.alpha)
         rows.append(
             dict(
                 loop=name,
-                stable=bool(stable),
-                crossover_hz=mg.crossover_hz,
-                gm_db=mg.gm_db,
-                pm_deg=mg.pm_deg,
+                stable=bool(nm.closed_loop_stable if stable is None else stable),
+                crossover_hz=nm.margins.crossover_w / (2 * math.pi),
+                gm_db=nm.gm_db,
+                pm_deg=nm.pm,
                 r1=nm.r1,
                 r2=nm.r2,
                 M=nm.M,
@@ -376,7 +206,7 @@ def loop_metrics(study: Study) -> pd.DataFrame:
     for name in ("conventional", "proposed"):
         cl = study.loops[name]
         add(f"total_{name}", cl.L_total, cl.stable)
-        add(f"do_{name}", cl.L_do, metric.nyquist_metrics(cl.L_do).closed_loop_stable)
+        add(f"do_{name}", cl.L_do)
     return pd.DataFrame(rows)
 
 
@@ -447,10 +277,10 @@ class PESResult:
 def pes_comparison(
     study: Study,
     *,
-    fs_hz: float = simulation.DEFAULT_FS_HZ,
-    duration_s: float = 2.0,
-    seed: int = simulation.DEFAULT_SEED,
-    nperseg: int = 2**14,
+    fs_hz: float = CONFIG.fs_hz,
+    duration_s: float = CONFIG.pes_duration_s,
+    seed: int = CONFIG.seed,
+    nperseg: int = CONFIG.welch_nperseg,
 ) -> PESResult:
     """Simulate the PES ``y`` of each design for the same seeded random disturbance (Figure 11).
 
@@ -509,7 +339,7 @@ def _pes_spectra(metric_loop, structure, baseline_rule, disturbance, fs_hz, dura
 
 def _analytic_variance(sys, fs_hz: float, kind: str, n: int = 200_000) -> float:
     """``int_0^{fs/2} |H_zoh(e^{j 2 pi f / fs})|^2 (2 / fs) shape(f) df`` (unit white variance)."""
-    dsys = simulation.discretize(simulation.balance(sys), fs_hz)
+    dsys = simulation.discretize(diagonal_balance(as_ss(sys)), fs_hz)
     f = np.linspace(0.0, fs_hz / 2, n)
     z = np.exp(2j * np.pi * f / fs_hz)
     A, B, C, D = (np.asarray(x, dtype=float) for x in (dsys.A, dsys.B, dsys.C, dsys.D))
@@ -522,7 +352,7 @@ def _analytic_variance(sys, fs_hz: float, kind: str, n: int = 200_000) -> float:
 
 
 def fig9_time_responses(
-    study: Study, *, fs_hz: float = simulation.DEFAULT_FS_HZ, duration_s: float = 0.1
+    study: Study, *, fs_hz: float = CONFIG.fs_hz, duration_s: float = CONFIG.fig9_duration_s
 ) -> pd.DataFrame:
     """Responses to ``d(t) = sin(2 pi 50 t) + 0.5 sin(2 pi 500 t) + 0.3 sin(2 pi 1000 t)`` (Figure 9).
 
@@ -542,7 +372,7 @@ def fig9_time_responses(
 # --------------------------------------------------------------------------------------
 # headline numbers
 # --------------------------------------------------------------------------------------
-def headline_figures(*, pes_duration_s: float = 2.0, **interpretation) -> dict:
+def headline_figures(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretation) -> dict:
     """The quantitative results of Section 4 under one interpretation.
 
     Returns
@@ -562,18 +392,18 @@ def headline_figures(*, pes_duration_s: float = 2.0, **interpretation) -> dict:
     study = build_study(**interpretation)
     it = study.interpretation
     ref = "none" if it.reference == "no_do" else "conventional"
-    f = frequency_grid(1.0, 1.0e5, 3000)
+    f = frequency_grid(*CONFIG.band_grid_hz)
     S = {k: cl.transfer("u_Pin") for k, cl in study.loops.items()}
     T = {k: cl.transfer("y") for k, cl in study.loops.items()}
     S_bands = improvement_bands(S[ref], S["proposed"], f)
     T_bands = improvement_bands(T[ref], T["proposed"], f)
-    S_band = band_covering(S_bands, 500.0, 3000.0)
-    T_band = band_covering(T_bands, 430.0, 3000.0)
+    S_band = band_covering(S_bands, *CONFIG.paper_S_band_hz)
+    T_band = band_covering(T_bands, *CONFIG.paper_T_band_hz)
     worse_db = -math.inf
     if T_band is not None:
         fl = f[f < T_band[0]]
         if fl.size:
-            r = 20 * np.log10(np.abs(loops.freqresp(T["proposed"], fl)) / np.abs(loops.freqresp(T[ref], fl)))
+            r = 20 * np.log10(np.abs(response_hz(T["proposed"], fl)) / np.abs(response_hz(T[ref], fl)))
             worse_db = float(np.max(r))
     pes = pes_comparison(study, duration_s=pes_duration_s)
     spec = study.compensator.spec
@@ -587,7 +417,7 @@ def headline_figures(*, pes_duration_s: float = 2.0, **interpretation) -> dict:
         "pm_deg": study.outer.pm_deg,
         "gamma": float(getattr(study.q_design, "gamma", math.nan)),
         "q_order": study.proposed.q_order,
-        "do_order": study.realization.order,
+        "do_order": study.proposed.order,
         "baseline_bandwidth_hz": study.baseline_bandwidth_hz,
         "stability_limit_hz": study.stability_limit.limit_hz,
         "S_bands_hz": S_bands,
@@ -648,3 +478,5 @@ def interpretation_sweep(options: dict | None = None, *, pes_duration_s: float =
             row[k] = h[k]
         rows.append(row)
     return pd.DataFrame(rows)
+
+

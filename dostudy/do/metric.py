@@ -1,25 +1,21 @@
-"""Unified Nyquist metric of Kim & Suh (2020), Section 3.3 (eqs. 22-23), and Propositions 1-2.
-
-Reference: W. Kim and S. Suh, Mathematics 8 (2020) 1434, Figure 3 and eqs. (22)-(23).
+"""The unified Nyquist metric of Kim & Suh (2020), Section 3.3 (eqs. 22-23), and Propositions 1-2.
 
 On the Nyquist curve of an open loop ``L(j w)`` (negative feedback):
 
-* ``r1 = min_w |1 + L(j w)|`` -- radius of the circle centred at ``(-1, 0)`` tangent to the
-  curve (large = stability margin; the "stability margin" ``sm`` of ``control.stability_margins``);
+* ``r1 = min_w |1 + L(j w)|`` -- the modulus margin, from :func:`dostudy.lti.margins.loop_margins`;
 * ``r2 = sup_{w >= w_180} |L(j w)|`` -- radius of the circle centred at the origin tangent to
   the curve beyond the phase crossover ``w_180`` (small = little excitation of high-frequency
   dynamics).  Which phase crossover is meant is the named option ``r2_rule``;
 * ``M = alpha r1 + (1 - alpha)/r2`` (eq. 22), maximized over the compensator (eq. 23) by
   :func:`optimize_compensator`.
 
-Frequencies are in rad/s throughout.  The curve is evaluated without a fixed coarse grid: a
-log grid made dense around every pole and zero (in units of its damping, so a resonance with
-``zeta = 0.001`` is resolved), then every crossing is refined with a bracketing root finder
-(``brentq``) and every extremum with a bounded scalar minimizer.
+Frequencies are in [rad/s] throughout.  Where to add a new metric: here if it reads a
+Nyquist curve for the DO design; :mod:`dostudy.lti.margins` if it is a classical margin.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable
@@ -28,20 +24,19 @@ from dataclasses import dataclass
 import control
 import numpy as np
 import pandas as pd
-import scipy.linalg
 import scipy.optimize
 import scipy.stats.qmc
 
-from .errors import (
-    IllPosedError,
-    ImaginaryAxisError,
-    ImproperModelError,
-    InvalidParameterError,
-    OptimizationError,
+from ..errors import IllPosedError, InvalidParameterError, OptimizationError
+from ..lti.margins import LoopMargins, loop_margins, nyquist_curve
+from ..validation import check_finite, check_positive
+from .compensator import (
+    CompensatorSpec,
+    compensator_structure,
+    equal_bandwidth_complex_tau,
+    equal_bandwidth_real_tau,
+    phase_loss,
 )
-from .modelling import as_siso_tf, tf_coefficients
-from .params import check_finite, check_positive
-from .realization import CompensatorSpec, compensator_structure, phase_loss
 
 __all__ = [
     "R2_RULES",
@@ -49,12 +44,9 @@ __all__ = [
     "NyquistMetrics",
     "nyquist_metrics",
     "unified_metric",
-    "closed_loop_poles",
     "CompensatorOptimum",
     "optimize_compensator",
     "proposition_table",
-    "equal_bandwidth_real_tau",
-    "equal_bandwidth_complex_tau",
 ]
 
 #: Readings of "the phase crossover" beyond which ``r2`` is measured.
@@ -63,180 +55,14 @@ R2_RULES = ("first_after_wc", "first", "last")
 NO_CROSSOVER_RULES = ("tail_after_wc", "raise")
 
 
-# --------------------------------------------------------------------------------------
-# frequency response evaluation
-# --------------------------------------------------------------------------------------
-
-
-class _Loop:
-    """Accurate evaluation of a SISO open loop on the j-omega axis (SS or zpk form)."""
-
-    def __init__(self, L, origin_tol: float = 1e-7) -> None:
-        if isinstance(L, control.StateSpace):
-            as_siso_tf(L, "L")  # validates SISO, finite, continuous
-            A = np.asarray(L.A, dtype=float)
-            B = np.asarray(L.B, dtype=float)
-            C = np.asarray(L.C, dtype=float)
-            self.D = float(np.asarray(L.D, dtype=float)[0, 0])
-            self.n = A.shape[0]
-            if self.n:
-                _, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-                A = (1.0 / sc)[:, None] * A * sc[None, :]
-                B = (1.0 / sc)[:, None] * B
-                C = C * sc[None, :]
-                H, U = scipy.linalg.hessenberg(A, calc_q=True)
-                self.H, self.Bh, self.Ch = H, U.T @ B, C @ U
-                self.poles = np.linalg.eigvals(A)
-                self.A_cl_parts = (A, B, C)
-                try:
-                    self.zeros = np.asarray(control.ss(A, B, C, [[self.D]]).zeros(), dtype=complex)
-                except Exception:  # noqa: BLE001 - zeros only refine the grid
-                    self.zeros = np.array([], dtype=complex)
-            else:
-                self.poles = np.array([], dtype=complex)
-                self.zeros = np.array([], dtype=complex)
-            self.kind = "ss"
-            self._tf = None
-        else:
-            tfm = as_siso_tf(L, "L")
-            num, den = tf_coefficients(tfm)
-            if np.all(num == 0):
-                raise InvalidParameterError("L is identically zero: no Nyquist curve to judge")
-            d = (len(den) - 1) - (len(num) - 1)
-            if d < 0:
-                raise ImproperModelError(f"L is improper (relative degree {d}); an open loop must be proper")
-            self.kind = "zpk"
-            self.num, self.den = num, den
-            self.zeros = np.roots(num) if len(num) > 1 else np.array([], dtype=complex)
-            self.poles = np.roots(den) if len(den) > 1 else np.array([], dtype=complex)
-            self.k = float(num[0] / den[0])
-            self.D = self.k if d == 0 else 0.0
-            self.n = len(den) - 1
-        if self.kind == "ss" and self.n == 0 and self.D == 0.0:
-            raise InvalidParameterError("L is identically zero: no Nyquist curve to judge")
-        self.evals = 0
-        # roots this close to s = 0 (relative to the largest root) count as at the origin: a
-        # double integrator, e.g. of Q/(1-Q) with Q(0) = 1, is only realized to ~sqrt(eps)
-        self.scale = float(np.max(np.abs(np.concatenate([self.poles, self.zeros])), initial=0.0))
-        self.origin_radius = origin_tol * self.scale
-        self.pole_at_origin = np.abs(self.poles) <= self.origin_radius
-
-    def finite_roots(self) -> np.ndarray:
-        """Poles and zeros away from the origin cluster."""
-        roots = np.concatenate([self.poles, self.zeros])
-        return roots[np.abs(roots) > self.origin_radius]
-
-    def __call__(self, w) -> np.ndarray:
-        w = np.atleast_1d(np.asarray(w, dtype=float))
-        self.evals += w.size
-        s = 1j * w
-        if self.kind == "zpk":
-            h = np.full(s.shape, self.k, dtype=complex)
-            for z in self.zeros:
-                h = h * (s - z)
-            for p in self.poles:
-                h = h / (s - p)
-            return h
-        if self.n == 0:
-            return np.full(s.shape, self.D, dtype=complex)
-        out = np.empty(s.shape, dtype=complex)
-        eye = np.eye(self.n)
-        for start in range(0, s.size, 512):
-            sl = slice(start, start + 512)
-            M = s[sl, None, None] * eye[None] - self.H[None]
-            rhs = np.broadcast_to(self.Bh, (M.shape[0],) + self.Bh.shape)
-            X = np.linalg.solve(M, rhs)
-            out[sl] = (self.Ch[None] @ X)[:, 0, 0] + self.D
-        return out
-
-    def dc_value(self) -> complex | None:
-        """``L(0)`` if finite (no pole at the origin), else None."""
-        if np.any(self.pole_at_origin):
-            return None
-        if self.kind == "zpk":
-            return complex(np.polyval(self.num, 0.0) / np.polyval(self.den, 0.0))
-        if self.n == 0:
-            return complex(self.D)
-        A, B, C = self.A_cl_parts
-        return complex((-C @ np.linalg.solve(A, B))[0, 0] + self.D)
-
-    def closed_loop_poles(self) -> np.ndarray:
-        if abs(1.0 + self.D) <= 1e-12:
-            raise IllPosedError("1 + L(inf) = 0: the feedback loop 1/(1 + L) is not well posed")
-        if self.kind == "zpk":
-            n = max(len(self.num), len(self.den))
-            pad = lambda p: np.concatenate([np.zeros(n - len(p)), p])  # noqa: E731
-            return np.roots(pad(self.den) + pad(self.num))
-        if self.n == 0:
-            return np.array([], dtype=complex)
-        A, B, C = self.A_cl_parts
-        return np.linalg.eigvals(A - B @ C / (1.0 + self.D))
-
-
-def closed_loop_poles(L) -> np.ndarray:
-    """Poles of ``1/(1 + L)`` (including modes hidden in a non-minimal realization of ``L``)."""
-    return _Loop(L).closed_loop_poles()
-
-
-def _is_stable(poles: np.ndarray, tol: float) -> bool:
-    if poles.size == 0:
-        return True
-    return bool(np.all(poles.real < -tol * np.maximum(1.0, np.abs(poles))))
-
-
-# --------------------------------------------------------------------------------------
-# adaptive grid
-# --------------------------------------------------------------------------------------
-
-
-def _root_frequencies(roots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    mags = np.abs(roots)
-    keep = mags > 0
-    mags = mags[keep]
-    zetas = np.abs(roots[keep].real) / mags
-    return mags, zetas
-
-
-def _adaptive_grid(loop: _Loop, w_min: float, w_max: float, points_per_decade: int) -> np.ndarray:
-    decades = math.log10(w_max / w_min)
-    base = np.logspace(math.log10(w_min), math.log10(w_max), max(int(points_per_decade * decades), 16) + 1)
-    pieces = [base]
-    mags, zetas = _root_frequencies(loop.finite_roots())
-    # offsets in units of the damping: exp(+-zeta * g), g from 1e-3 to 30 half-widths
-    g = np.concatenate([[0.0], np.geomspace(1e-3, 30.0, 40)])
-    for wn, z in zip(mags, zetas, strict=True):
-        if z >= 0.7:
-            continue
-        width = max(z, 1e-12)
-        wd = wn * math.sqrt(max(1.0 - z * z, 0.0))
-        for centre in (wn, wd):
-            pts = centre * np.exp(np.concatenate([-width * g[::-1], width * g[1:]]))
-            pieces.append(pts)
-    w = np.unique(np.concatenate(pieces))
-    w = w[(w >= w_min) & (w <= w_max)]
-    return w
-
-
-def _default_range(loop: _Loop) -> tuple[float, float]:
-    mags = np.abs(loop.finite_roots())
-    if mags.size == 0:
-        return 1e-3, 1e3
-    return float(mags.min()) / 1e3, float(mags.max()) * 1e3
-
-
-# --------------------------------------------------------------------------------------
-# the metrics
-# --------------------------------------------------------------------------------------
-
-
 @dataclass(frozen=True)
 class NyquistMetrics:
-    """Stability and robustness readings of a Nyquist curve (Figure 3, eq. 22).
+    """The radii and the unified metric of a Nyquist curve (Figure 3, eq. 22), with its margins.
 
     Attributes
     ----------
     r1 : float
-        ``min_w |1 + L(j w)|`` over ``[0, inf]`` (including the limits) [-].
+        ``min_w |1 + L(j w)|`` over ``[0, inf]`` (including the limits) [-] (the modulus margin).
     w_r1 : float
         Where ``r1`` is attained [rad/s] (``0`` or ``inf`` for the limits).
     r2 : float
@@ -250,35 +76,13 @@ class NyquistMetrics:
         ``"first"`` (lowest phase crossover), ``"last"`` (highest phase crossover).
     r2_basis : str
         Plain-text statement of how ``r2`` was obtained.
-    w_c : numpy.ndarray
-        All gain crossovers ``|L| = 1`` [rad/s], ascending.
-    w_180 : numpy.ndarray
-        All phase crossovers (crossings of the negative real axis) [rad/s], ascending.
-    gain_margins : numpy.ndarray
-        ``1/|L(j w_180)|`` at each phase crossover [-].
-    phase_margins : numpy.ndarray
-        ``angle L(j w_c) + 180`` wrapped to ``(-180, 180]`` at each gain crossover [deg].
-    gm, gm_db : float
-        The gain margin closest to 0 dB (the ``control.stability_margins`` convention;
-        ``inf`` if no phase crossover) [-], [dB].
-    w_gm : float
-        Its frequency [rad/s] (nan if none).
-    pm : float
-        The phase margin of smallest magnitude (``inf`` if no gain crossover) [deg].
-    w_pm : float
-        Its frequency [rad/s] (nan if none).
     alpha : float
         Weight of eq. (22).
     M : float
         ``alpha r1 + (1 - alpha)/r2`` (eq. 22).
-    closed_loop_stable : bool
-        All poles of ``1/(1 + L)`` (of the given realization) in the open left half plane.
-    closed_loop_poles : numpy.ndarray
-        Those poles [rad/s].
-    w_range : (float, float)
-        Frequency range examined [rad/s] (the limits ``0`` and ``inf`` are added analytically).
-    n_evaluations : int
-        Number of frequency-response evaluations.
+    margins : dostudy.lti.margins.LoopMargins
+        Crossovers, gain/phase margins and closed-loop poles of the same curve (the one margin
+        engine); the properties below read them.
     """
 
     r1: float
@@ -288,21 +92,74 @@ class NyquistMetrics:
     w_180_r2: float | None
     r2_rule: str
     r2_basis: str
-    w_c: np.ndarray
-    w_180: np.ndarray
-    gain_margins: np.ndarray
-    phase_margins: np.ndarray
-    gm: float
-    gm_db: float
-    w_gm: float
-    pm: float
-    w_pm: float
     alpha: float
     M: float
-    closed_loop_stable: bool
-    closed_loop_poles: np.ndarray
-    w_range: tuple[float, float]
-    n_evaluations: int
+    margins: LoopMargins
+
+    @property
+    def w_c(self) -> np.ndarray:
+        """All gain crossovers [rad/s]."""
+        return self.margins.w_gain_crossings
+
+    @property
+    def w_180(self) -> np.ndarray:
+        """All phase crossovers [rad/s]."""
+        return self.margins.w_phase_crossings
+
+    @property
+    def gain_margins(self) -> np.ndarray:
+        """``1/|L(j w_180)|`` at each phase crossover [-]."""
+        return self.margins.gain_margins
+
+    @property
+    def phase_margins(self) -> np.ndarray:
+        """Phase margin at each gain crossover [deg]."""
+        return self.margins.phase_margins_deg
+
+    @property
+    def gm(self) -> float:
+        """Gain margin closest to 0 dB [-]."""
+        return self.margins.gm
+
+    @property
+    def gm_db(self) -> float:
+        """Gain margin closest to 0 dB [dB]."""
+        return self.margins.gm_db
+
+    @property
+    def w_gm(self) -> float:
+        """Frequency of ``gm`` [rad/s]."""
+        return self.margins.w_gm
+
+    @property
+    def pm(self) -> float:
+        """Phase margin of smallest magnitude [deg]."""
+        return self.margins.pm_deg
+
+    @property
+    def w_pm(self) -> float:
+        """Frequency of ``pm`` [rad/s]."""
+        return self.margins.w_pm
+
+    @property
+    def closed_loop_stable(self) -> bool:
+        """All poles of ``1/(1 + L)`` in the open left half plane."""
+        return self.margins.closed_loop_stable
+
+    @property
+    def closed_loop_poles(self) -> np.ndarray:
+        """Poles of ``1/(1 + L)`` [rad/s]."""
+        return self.margins.closed_loop_poles
+
+    @property
+    def w_range(self) -> tuple[float, float]:
+        """Frequency range examined [rad/s]."""
+        return self.margins.w_range
+
+    @property
+    def n_evaluations(self) -> int:
+        """Number of frequency-response evaluations."""
+        return self.margins.n_evaluations
 
 
 def _check_alpha(alpha) -> float:
@@ -326,59 +183,6 @@ def unified_metric(r1: float, r2: float, alpha: float = 0.5) -> float:
     if r1 < 0:
         raise InvalidParameterError(f"r1 is a distance and must be >= 0, got {r1!r}")
     return a * r1 + (1.0 - a) / r2
-
-
-def _sign_change_roots(f: Callable[[float], float], x: np.ndarray, vals: np.ndarray, xtol: float):
-    """Refined roots of ``f`` (in ``x``) at the sign changes of the sampled ``vals``."""
-    roots = []
-    finite = np.isfinite(vals)
-    for i in range(len(x) - 1):
-        a, b = vals[i], vals[i + 1]
-        if not (finite[i] and finite[i + 1]):
-            continue
-        if a == 0.0:
-            roots.append(x[i])
-        elif a * b < 0.0:
-            fa, fb = f(x[i]), f(x[i + 1])
-            if fa * fb < 0.0:
-                eps4 = 4 * np.finfo(float).eps
-                roots.append(scipy.optimize.brentq(f, x[i], x[i + 1], xtol=xtol, rtol=eps4))
-            else:
-                # The batched grid evaluation and the scalar one disagree in sign (both are at
-                # round-off level, e.g. Im L near 0 far above every crossover): keep the sampled
-                # crossing at the grid point of smaller magnitude instead of failing the search.
-                roots.append(x[i] if abs(a) <= abs(b) else x[i + 1])
-    if finite[-1] and vals[-1] == 0.0:
-        roots.append(x[-1])
-    return np.array(sorted(set(roots)))
-
-
-def _refine_extrema(g: Callable[[float], float], x: np.ndarray, vals: np.ndarray, xtol: float):
-    """Local minima of ``g`` on the grid, each refined by a bounded scalar minimization.
-
-    Returns (x*, g(x*)) of the global minimum among the refined candidates.
-    """
-    n = len(x)
-    if n == 0:
-        return None, math.inf
-    if n < 3:
-        i = int(np.argmin(vals))
-        return x[i], float(vals[i])
-    interior = np.flatnonzero((vals[1:-1] <= vals[:-2]) & (vals[1:-1] <= vals[2:])) + 1
-    cands = [(x[0], float(vals[0])), (x[-1], float(vals[-1]))]
-    # refine the few best local minima (all of them is costly for very wiggly curves)
-    order = interior[np.argsort(vals[interior])][:12]
-    for i in order:
-        res = scipy.optimize.minimize_scalar(
-            g, bounds=(x[i - 1], x[i + 1]), method="bounded", options={"xatol": xtol}
-        )
-        val = float(res.fun)
-        if val <= vals[i]:
-            cands.append((float(res.x), val))
-        else:
-            cands.append((x[i], float(vals[i])))
-    best = min(cands, key=lambda c: c[1])
-    return best
 
 
 def nyquist_metrics(
@@ -451,75 +255,10 @@ def nyquist_metrics(
         raise InvalidParameterError(f"r2_rule must be one of {R2_RULES}, got {r2_rule!r}")
     if no_crossover not in NO_CROSSOVER_RULES:
         raise InvalidParameterError(f"no_crossover must be one of {NO_CROSSOVER_RULES}, got {no_crossover!r}")
-    if (
-        isinstance(points_per_decade, bool)
-        or int(points_per_decade) != points_per_decade
-        or points_per_decade < 4
-    ):
-        raise InvalidParameterError(f"points_per_decade must be an integer >= 4, got {points_per_decade!r}")
-    loop = _Loop(L, origin_tol=check_positive("origin_tol", origin_tol))
-    # imaginary-axis poles (other than s = 0) make the curve unbounded
-    if loop.poles.size:
-        mags = np.abs(loop.poles)
-        on_axis = (np.abs(loop.poles.real) <= 1e-12 * np.maximum(1.0, mags)) & ~loop.pole_at_origin
-        if on_axis.any():
-            raise ImaginaryAxisError(
-                f"L has pole(s) on the imaginary axis at {np.round(loop.poles[on_axis], 6)} [rad/s]; "
-                "the Nyquist curve is unbounded there: move the pole(s) off the axis"
-            )
-    lo_d, hi_d = _default_range(loop)
-    lo = check_positive("w_min", w_min) if w_min is not None else lo_d
-    hi = check_positive("w_max", w_max) if w_max is not None else hi_d
-    if not lo < hi:
-        raise InvalidParameterError(f"need w_min < w_max, got {lo!r} >= {hi!r}")
-
-    w = _adaptive_grid(loop, lo, hi, int(points_per_decade))
-    x = np.log(w)
-    h = loop(w)
-    xtol = 1e-13
-
-    def H(xx: float) -> complex:
-        return complex(loop(math.exp(xx))[0])
-
-    # gain crossovers: log|L| = 0
-    with np.errstate(divide="ignore"):
-        logmag = np.log(np.abs(h))
-    x_c = _sign_change_roots(lambda xx: math.log(abs(H(xx))), x, logmag, xtol)
-    w_c = np.exp(x_c)
-    # phase crossovers: Im L = 0 with Re L < 0
-    im = h.imag
-    x_im = _sign_change_roots(lambda xx: H(xx).imag, x, im, xtol)
-    w_im = np.exp(x_im)
-    h_im = loop(w_im) if w_im.size else np.array([], dtype=complex)
-    neg = h_im.real < 0
-    w_180 = w_im[neg]
-    h_180 = h_im[neg]
-
-    # margins
-    gain_margins = 1.0 / np.abs(h_180) if w_180.size else np.array([])
-    h_c = loop(w_c) if w_c.size else np.array([], dtype=complex)
-    phase_margins = np.remainder(np.angle(h_c, deg=True), 360.0) - 180.0 if w_c.size else np.array([])
-    if gain_margins.size:
-        i = int(np.argmin(np.abs(np.log(gain_margins))))
-        gm, w_gm = float(gain_margins[i]), float(w_180[i])
-    else:
-        gm, w_gm = math.inf, math.nan
-    if phase_margins.size:
-        i = int(np.argmin(np.abs(phase_margins)))
-        pm, w_pm = float(phase_margins[i]), float(w_c[i])
-    else:
-        pm, w_pm = math.inf, math.nan
-
-    # r1 = min |1 + L| over [0, inf]
-    dist = np.abs(1.0 + h)
-    xr1, r1 = _refine_extrema(lambda xx: abs(1.0 + H(xx)), x, dist, xtol)
-    w_r1 = math.exp(xr1)
-    limit_inf = abs(1.0 + loop.D)
-    if limit_inf < r1:
-        r1, w_r1 = limit_inf, math.inf
-    dc = loop.dc_value()
-    if dc is not None and abs(1.0 + dc) < r1:
-        r1, w_r1 = abs(1.0 + dc), 0.0
+    curve = nyquist_curve(L, w_min=w_min, w_max=w_max, points_per_decade=points_per_decade, origin_tol=origin_tol)
+    loop, w = curve
+    mg = loop_margins(L, stability_tol=stability_tol, curve=curve)
+    w_c, w_180 = mg.w_gain_crossings, mg.w_phase_crossings
 
     # r2 = sup |L| beyond the chosen phase crossover
     w_star: float | None = None
@@ -546,51 +285,22 @@ def nyquist_metrics(
         else:
             start = 0.0
             basis = "no qualifying phase crossover and no gain crossover: sup |L| over all w"
-    mask = w > start
-    xs = np.concatenate([[math.log(start)] if start > 0 else [], x[mask]])
-    mags_tail = np.abs(loop(np.exp(xs))) if xs.size else np.array([])
-    xr2, neg_r2 = _refine_extrema(lambda xx: -abs(H(xx)), xs, -mags_tail, xtol)
-    r2 = -neg_r2 if xr2 is not None else 0.0
-    w_r2 = math.exp(xr2) if xr2 is not None else math.inf
-    if abs(loop.D) > r2:
-        r2, w_r2 = abs(loop.D), math.inf
-    if start == 0.0 and dc is not None and abs(dc) > r2:
-        r2, w_r2 = abs(dc), 0.0
+    r2, w_r2 = loop.peak_magnitude(w, start)
     if not r2 > 0:
         raise InvalidParameterError("r2 = 0: |L| vanishes beyond the phase crossover; eq. (22) is undefined")
-
-    poles_cl = loop.closed_loop_poles()
-    stable = _is_stable(poles_cl, stability_tol)
-    M = a * r1 + (1.0 - a) / r2
+    r1 = mg.modulus_margin
     return NyquistMetrics(
         r1=float(r1),
-        w_r1=float(w_r1),
+        w_r1=float(mg.w_modulus),
         r2=float(r2),
         w_r2=float(w_r2),
         w_180_r2=w_star,
         r2_rule=r2_rule,
         r2_basis=basis,
-        w_c=w_c,
-        w_180=w_180,
-        gain_margins=gain_margins,
-        phase_margins=phase_margins,
-        gm=gm,
-        gm_db=20.0 * math.log10(gm) if math.isfinite(gm) else math.inf,
-        w_gm=w_gm,
-        pm=pm,
-        w_pm=w_pm,
         alpha=a,
-        M=float(M),
-        closed_loop_stable=stable,
-        closed_loop_poles=poles_cl,
-        w_range=(lo, hi),
-        n_evaluations=loop.evals,
+        M=float(a * r1 + (1.0 - a) / r2),
+        margins=dataclasses.replace(mg, n_evaluations=loop.evals),
     )
-
-
-# --------------------------------------------------------------------------------------
-# eq. (23): the compensator maximizing M
-# --------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -841,33 +551,6 @@ def optimize_compensator(
         n_evaluations=len(rows),
         at_bounds=at_bounds,
     )
-
-
-# --------------------------------------------------------------------------------------
-# Propositions 1 and 2
-# --------------------------------------------------------------------------------------
-
-
-def equal_bandwidth_real_tau(w_b: float, n: int = 2) -> float:
-    """``tau`` [rad/s] of ``n`` equal real poles ``1/(s/tau + 1)^n`` with -3 dB frequency ``w_b`` [rad/s].
-
-    ``(1 + (w_b/tau)^2)^n = 2``  =>  ``tau = w_b / sqrt(2^(1/n) - 1)`` (``1.554 w_b`` for n = 2).
-    """
-    w_b = check_positive("w_b", w_b)
-    if isinstance(n, bool) or int(n) != n or n < 1:
-        raise InvalidParameterError(f"n must be an integer >= 1, got {n!r}")
-    return w_b / math.sqrt(2.0 ** (1.0 / n) - 1.0)
-
-
-def equal_bandwidth_complex_tau(w_b: float, zeta: float) -> float:
-    """``tau`` [rad/s] of ``tau^2/(s^2 + 2 zeta tau s + tau^2)`` with -3 dB frequency ``w_b`` [rad/s].
-
-    ``w_b/tau = sqrt(1 - 2 zeta^2 + sqrt((1 - 2 zeta^2)^2 + 1))`` (``= 1`` at ``zeta = 1/sqrt 2``).
-    """
-    w_b = check_positive("w_b", w_b)
-    z = check_positive("zeta", zeta)
-    c = 1.0 - 2.0 * z * z
-    return w_b / math.sqrt(c + math.sqrt(c * c + 1.0))
 
 
 def proposition_table(

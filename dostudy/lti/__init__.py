@@ -1,0 +1,57 @@
+"""Linear time-invariant numerics: the bottom layer of dostudy.
+
+One home per concept, in [rad/s] (the unit of the formulas):
+
+* :mod:`.convert` -- validated SISO transfer functions and state-space models;
+* :mod:`.realize` -- well-scaled realizations (cascade, companion, row) and balancing;
+* :mod:`.freqresp` -- the one frequency-response evaluator and the continuous phase;
+* :mod:`.margins` -- the one margin engine (crossovers, gain/phase and modulus margins);
+* :mod:`.hinfnorm` -- the H-infinity norm (Hamiltonian level sets) and stability tests.
+
+This layer imports nothing of dostudy but :mod:`dostudy.errors` and :mod:`dostudy.validation`.
+"""
+
+from .convert import as_siso_tf, as_ss, relative_degree, ss_matrices, tf_coefficients
+from .freqresp import FrequencyEvaluator, freqresp, phase_deg
+from .hinfnorm import HinfNormResult, hinf_norm, hinf_norm_details, is_hurwitz, sigma_max, spectral_abscissa
+from .margins import LoopMargins, OpenLoop, closed_loop_poles, loop_margins, nyquist_curve
+from .realize import (
+    cascade_realization,
+    companion_realization,
+    diagonal_balance,
+    minimal_if_exact,
+    osborne_balance,
+    realize,
+    row_realization,
+    ss_relative_degree,
+)
+
+__all__ = [
+    "as_siso_tf",
+    "as_ss",
+    "relative_degree",
+    "ss_matrices",
+    "tf_coefficients",
+    "FrequencyEvaluator",
+    "freqresp",
+    "phase_deg",
+    "HinfNormResult",
+    "hinf_norm",
+    "hinf_norm_details",
+    "is_hurwitz",
+    "sigma_max",
+    "spectral_abscissa",
+    "LoopMargins",
+    "OpenLoop",
+    "closed_loop_poles",
+    "loop_margins",
+    "nyquist_curve",
+    "cascade_realization",
+    "companion_realization",
+    "diagonal_balance",
+    "minimal_if_exact",
+    "osborne_balance",
+    "realize",
+    "row_realization",
+    "ss_relative_degree",
+]

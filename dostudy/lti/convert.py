@@ -1,0 +1,159 @@
+"""Conversions between model forms: validated SISO transfer functions and state-space models.
+
+Every layer above :mod:`dostudy.lti` gets its models through these functions, so a bad
+model (MIMO where SISO is needed, NaN/inf, discrete time) is refused with the same typed
+error everywhere.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from ..errors import InvalidParameterError, ModelError, NotSISOError
+
+__all__ = ["as_siso_tf", "tf_coefficients", "relative_degree", "as_ss", "ss_matrices"]
+
+
+def _trim(p: np.ndarray) -> np.ndarray:
+    """Strip exactly-zero leading coefficients of a polynomial.
+
+    No relative threshold is applied on purpose: the coefficients of the HDD
+    polynomials span more than 14 decades (s^4 ... 2.7e14), so any threshold
+    relative to the largest coefficient would delete genuine leading terms.
+    """
+    p = np.atleast_1d(np.asarray(p, dtype=float))
+    if not np.all(np.isfinite(p)):
+        return p  # reported by the caller's finiteness check
+    idx = np.flatnonzero(p != 0.0)
+    if idx.size == 0:
+        return np.array([0.0])
+    return p[idx[0]:]
+
+
+def _trim_roundoff(num: np.ndarray, den: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Drop round-off leading numerator terms left by a state-space to transfer-function conversion.
+
+    The comparison is made in the frequency-scaled variable ``s = w0 * sigma`` with
+    ``w0`` the geometric mean of the pole magnitudes, where the coefficients are
+    balanced, so that a relative threshold is meaningful.
+    """
+    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))) or len(num) <= 1:
+        return num
+    n = len(den) - 1
+    w0 = abs(den[-1] / den[0]) ** (1.0 / n) if n > 0 and den[-1] != 0 else 1.0
+    m = len(num) - 1
+    scaled = np.abs(num) * w0 ** (m - np.arange(m + 1))
+    keep = np.flatnonzero(scaled > rtol * scaled.max())
+    return num[keep[0]:] if keep.size else np.array([0.0])
+
+
+def _check_finite_array(name: str, arr: np.ndarray) -> None:
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(f"{name} contains NaN or inf; give finite coefficients")
+
+
+def as_siso_tf(sys, name: str = "model") -> control.TransferFunction:
+    """Return a SISO continuous-time :class:`control.TransferFunction` equal to ``sys``.
+
+    Raises
+    ------
+    NotSISOError
+        ``sys`` has more than one input or output.
+    InvalidParameterError
+        ``sys`` contains NaN/inf.
+    ModelError
+        ``sys`` is discrete-time.
+    """
+    if isinstance(sys, (int, float, np.floating, np.integer)):
+        sys = control.tf([float(sys)], [1.0])
+    if not isinstance(sys, (control.TransferFunction, control.StateSpace)):
+        raise NotSISOError(
+            f"{name} must be a control.TransferFunction or control.StateSpace, "
+            f"got {type(sys).__name__}"
+        )
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise NotSISOError(
+            f"{name} must be SISO, got {sys.noutputs} output(s) x {sys.ninputs} input(s); "
+            "select one channel, e.g. sys[0, 0]"
+        )
+    if sys.dt not in (0, None):
+        raise ModelError(f"{name} must be continuous-time (dt=0), got dt={sys.dt}")
+    if isinstance(sys, control.StateSpace):
+        for m, nm in ((sys.A, "A"), (sys.B, "B"), (sys.C, "C"), (sys.D, "D")):
+            _check_finite_array(f"{name}.{nm}", np.asarray(m))
+        num, den = tf_coefficients(control.ss2tf(sys))
+        num = _trim_roundoff(num, den)
+        sys = control.tf(num, den)
+    num, den = tf_coefficients(sys)
+    _check_finite_array(f"{name} numerator", num)
+    _check_finite_array(f"{name} denominator", den)
+    if np.all(den == 0):
+        raise InvalidParameterError(f"{name} has a zero denominator")
+    return control.tf(num, den)
+
+
+def tf_coefficients(sys) -> tuple[np.ndarray, np.ndarray]:
+    """Trimmed numerator and denominator coefficient arrays (highest power first)."""
+    num, den = control.tfdata(sys)
+    return _trim(np.asarray(num[0][0], dtype=float)), _trim(np.asarray(den[0][0], dtype=float))
+
+
+def relative_degree(sys) -> int:
+    """Relative degree ``d = deg(den) - deg(num)`` (Definition 1)."""
+    num, den = tf_coefficients(as_siso_tf(sys))
+    if np.all(num == 0):
+        raise InvalidParameterError("the relative degree of the zero transfer function is undefined")
+    return (len(den) - 1) - (len(num) - 1)
+
+
+def as_ss(sys, name: str = "model", *, siso: bool = False) -> control.StateSpace:
+    """A validated continuous-time :class:`control.StateSpace` for ``sys``.
+
+    A transfer function is converted with :func:`control.ss` (python-control's own
+    realization; use :func:`dostudy.lti.realize.realize` for a well-scaled one).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+    name : str
+        Used in error messages.
+    siso : bool
+        Require one input and one output (the transfer function is then normalized by
+        :func:`as_siso_tf` first).
+
+    Raises
+    ------
+    NotSISOError, ModelError, InvalidParameterError
+        Not an LTI model, not SISO when required, discrete-time, or NaN/inf entries.
+
+    Examples
+    --------
+    >>> import control
+    >>> as_ss(control.tf([1.0], [1.0, 1.0]), siso=True).nstates
+    1
+    """
+    if isinstance(sys, control.StateSpace):
+        if siso and (sys.ninputs != 1 or sys.noutputs != 1):
+            raise NotSISOError(f"{name} must be SISO, got {sys.noutputs} output(s) x {sys.ninputs} input(s)")
+        if sys.dt not in (0, None):
+            raise ModelError(f"{name} must be continuous-time (dt=0), got dt={sys.dt}")
+        for m, nm in ((sys.A, "A"), (sys.B, "B"), (sys.C, "C"), (sys.D, "D")):
+            _check_finite_array(f"{name}.{nm}", np.asarray(m, dtype=float))
+        return sys
+    if siso:
+        return control.ss(as_siso_tf(sys, name))
+    if not isinstance(sys, control.TransferFunction):
+        raise ModelError(f"{name} must be a control.StateSpace or TransferFunction, got {type(sys).__name__}")
+    return as_ss(control.ss(sys), name)
+
+
+def ss_matrices(sys: control.StateSpace) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, C, D)`` as float arrays of consistent 2-D shapes (also for 0 states)."""
+    n = sys.nstates
+    return (
+        np.asarray(sys.A, dtype=float).reshape(n, n),
+        np.asarray(sys.B, dtype=float).reshape(n, sys.ninputs),
+        np.asarray(sys.C, dtype=float).reshape(sys.noutputs, n),
+        np.asarray(sys.D, dtype=float).reshape(sys.noutputs, sys.ninputs),
+    )

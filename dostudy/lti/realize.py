@@ -1,0 +1,395 @@
+"""State-space realizations of SISO models, and the diagonal balancing that keeps them accurate.
+
+The HDD data span 10 Hz to 100 kHz: a raw companion form of its polynomials (coefficients over
+14 decades) loses all accuracy, so every realization built by dostudy comes from here, in one
+of three named forms:
+
+* :func:`cascade_realization` -- first/second-order sections, poles grouped by magnitude,
+  Osborne-balanced (:func:`osborne_balance`, rows of ``[A, B]`` against columns of ``[A; C]``);
+  the form of the synthesis plants;
+* :func:`companion_realization` -- frequency-scaled controllable companion form, then
+  :func:`diagonal_balance` (scipy's ``matrix_balance`` of ``A``); the form of DO factors;
+* :func:`row_realization` -- the observable form of a row ``[n_1/den, n_2/den, ...]`` that
+  shares one denominator (two-input DO blocks).
+
+:func:`realize` dispatches on a named ``form``.  Frequencies in [rad/s].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import control
+import numpy as np
+import scipy.linalg
+
+from ..errors import ImproperModelError, InvalidParameterError, ModelError
+from .convert import as_siso_tf, relative_degree, tf_coefficients
+
+__all__ = [
+    "REALIZATION_FORMS",
+    "realize",
+    "cascade_realization",
+    "cascade_from_roots",
+    "companion_realization",
+    "row_realization",
+    "diagonal_balance",
+    "osborne_balance",
+    "ss_relative_degree",
+    "minimal_if_exact",
+    "check_grid",
+]
+
+#: The named realization forms of :func:`realize`.
+REALIZATION_FORMS = ("cascade", "companion")
+
+
+def diagonal_balance(sys: control.StateSpace) -> control.StateSpace:
+    """Diagonal similarity ``D^-1 A D`` by :func:`scipy.linalg.matrix_balance` (powers of 2: exact).
+
+    Same input/output map and signal names; improves the conditioning of ``A`` for
+    eigenvalues, frequency responses and discretization.
+
+    Examples
+    --------
+    >>> import control
+    >>> sys = control.ss([[-1.0, 1e6], [0.0, -2.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    >>> bool(abs(diagonal_balance(sys).A[0, 1]) < 1e6)
+    True
+    """
+    A = np.asarray(sys.A, dtype=float)
+    if A.shape[0] == 0:
+        return sys
+    _, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    Ti = 1.0 / sc
+    return control.ss(
+        Ti[:, None] * A * sc[None, :],
+        Ti[:, None] * np.asarray(sys.B, dtype=float),
+        np.asarray(sys.C, dtype=float) * sc[None, :],
+        sys.D,
+        inputs=sys.input_labels,
+        outputs=sys.output_labels,
+    )
+
+
+def realize(sys, name: str = "model", *, form: str = "companion") -> control.StateSpace:
+    """A well-scaled state-space model of a proper SISO system.
+
+    Parameters
+    ----------
+    sys : control.TransferFunction or control.StateSpace
+        A StateSpace is validated and returned unchanged.
+    name : str
+        Used in error messages.
+    form : {"companion", "cascade"}
+        See the module docstring.
+
+    Raises
+    ------
+    ImproperModelError
+        The transfer function is improper.
+    InvalidParameterError
+        Unknown ``form``.
+
+    Examples
+    --------
+    >>> import control
+    >>> realize(control.tf([1.0], [1.0, 2.0, 1.0]), form="cascade").nstates
+    2
+    """
+    if form not in REALIZATION_FORMS:
+        raise InvalidParameterError(f"unknown realization form {form!r}; use one of {REALIZATION_FORMS}")
+    if isinstance(sys, control.StateSpace):
+        as_siso_tf(sys, name)  # validates SISO / finite / continuous
+        return sys
+    if form == "cascade":
+        return cascade_realization(sys, name)
+    tfm = as_siso_tf(sys, name)
+    if relative_degree(tfm) < 0:
+        raise ImproperModelError(f"{name} is improper (relative degree {relative_degree(tfm)})")
+    return companion_realization(tfm)
+
+
+def _group(roots: np.ndarray) -> list[np.ndarray]:
+    """Real roots and conjugate pairs (one group each), sorted by magnitude."""
+    roots = np.asarray(roots, dtype=complex)
+    is_real = np.abs(roots.imag) <= 1e-10 * np.abs(roots)
+    real = sorted(float(r.real) for r in roots[is_real])
+    upper = sorted(roots[~is_real & (roots.imag > 0)], key=abs)
+    if int(np.sum(~is_real & (roots.imag < 0))) != len(upper):
+        raise ModelError("roots do not come in conjugate pairs: the polynomial has complex coefficients")
+    groups: list[np.ndarray] = [np.array([r, np.conj(r)]) for r in upper]
+    groups += [np.array([complex(r)]) for r in real]
+    return sorted(groups, key=lambda g: float(np.max(np.abs(g))))
+
+
+def _sections(zeros: np.ndarray, poles: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Split ``prod(s - z) / prod(s - p)`` into proper sections of order <= 2 (monic polys)."""
+    pg = _group(poles)
+    zg = _group(zeros)
+
+    def merge_reals(groups):
+        pairs = [g for g in groups if g.size == 2]
+        singles = [g for g in groups if g.size == 1]
+        while len(singles) >= 2:
+            pairs.append(np.concatenate([singles.pop(0), singles.pop(0)]))
+        return sorted(pairs, key=lambda g: float(np.max(np.abs(g)))), singles
+
+    ppairs, psingle = merge_reals(pg)
+    zpairs, zsingle = merge_reals(zg)
+    secs_p = ppairs + psingle
+    secs_z: list[list[complex]] = [[] for _ in secs_p]
+    cap = [g.size for g in secs_p]
+    for zgroup in zpairs + zsingle:  # pairs first, nearest magnitude with enough capacity
+        mag = float(np.max(np.abs(zgroup)))
+        ok = [i for i in range(len(secs_p)) if cap[i] >= zgroup.size]
+        if not ok:  # only when a pair must be split over two first-order capacities
+            for z in zgroup:
+                i = min((i for i in range(len(secs_p)) if cap[i] >= 1),
+                        key=lambda i: abs(np.log(max(np.max(np.abs(secs_p[i])), 1e-300) / max(mag, 1e-300))))
+                secs_z[i].append(complex(z))
+                cap[i] -= 1
+            continue
+        i = min(ok, key=lambda i: abs(np.log(max(np.max(np.abs(secs_p[i])), 1e-300) / max(mag, 1e-300))))
+        secs_z[i] += list(zgroup)
+        cap[i] -= zgroup.size
+    out = []
+    for p, z in zip(secs_p, secs_z, strict=True):
+        den = np.real(np.poly(p))
+        num = np.real(np.poly(np.asarray(z))) if z else np.array([1.0])
+        out.append((num, den))
+    return out
+
+
+def _section_ss(num: np.ndarray, den: np.ndarray):
+    """Scaled controllable-form realization of a proper section ``num/den`` (monic den, order 1 or 2)."""
+    n = len(den) - 1
+    num = np.concatenate([np.zeros(n + 1 - len(num)), num])
+    d = num[0]
+    rem = num[1:] - d * den[1:]  # strictly proper remainder, coefficients s^(n-1) .. s^0
+    if n == 1:
+        A = np.array([[-den[1]]])
+        B = np.array([[1.0]])
+        C = np.array([[rem[0]]])
+    else:
+        a1, a0 = den[1], den[2]
+        w = math.sqrt(abs(a0)) if a0 != 0 else max(abs(a1), 1.0)
+        # x1' = w x1, x2 = dx1/dt
+        A = np.array([[0.0, w], [-a0 / w, -a1]])
+        B = np.array([[0.0], [1.0]])
+        C = np.array([[rem[1] / w, rem[0]]])
+    return A, B, C, np.array([[d]])
+
+
+def cascade_from_roots(gain: float, zeros, poles) -> control.StateSpace:
+    zeros = np.asarray(zeros, dtype=complex)
+    poles = np.asarray(poles, dtype=complex)
+    if zeros.size > poles.size:
+        raise ImproperModelError("more zeros than poles: improper")
+    if poles.size == 0:
+        return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[gain]])
+    secs = [_section_ss(nu, de) for nu, de in _sections(zeros, poles)]
+    g = abs(gain) ** (1.0 / len(secs))
+    A = np.zeros((0, 0))
+    B = np.zeros((0, 1))
+    C = np.zeros((1, 0))
+    D = np.array([[1.0]])
+    for k, (a, b, c, d) in enumerate(secs):
+        sg = math.copysign(1.0, gain) if k == 0 else 1.0
+        b = b * math.sqrt(g) * sg
+        c = c * math.sqrt(g)
+        d = d * g * sg
+        # series: new section driven by the output of the previous cascade
+        nA = A.shape[0]
+        A = np.block([[A, np.zeros((nA, a.shape[0]))], [b @ C, a]])
+        B = np.vstack([B, b @ D])
+        C = np.hstack([d @ C, c])
+        D = d @ D
+    if gain == 0.0:
+        return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[0.0]])
+    A, B, C, _ = osborne_balance(A, B, C)
+    return control.ss(A, B, C, D)
+
+
+def osborne_balance(A, B, C, *, sweeps: int = 20):
+    """Diagonal similarity ``x = T x'`` equalizing the row and column norms of each state.
+
+    Osborne-type balancing of the state part of ``[[A, B], [C, 0]]``: for each state
+    ``i`` the off-diagonal norm of row ``i`` of ``[A, B]`` is made equal to that of
+    column ``i`` of ``[A; C]``. The transfer function is unchanged.
+
+    Returns
+    -------
+    A', B', C', t : numpy.ndarray
+        ``A' = T^-1 A T``, ``B' = T^-1 B``, ``C' = C T`` with ``T = diag(t)``.
+    """
+    A = np.array(A, dtype=float)
+    B = np.array(B, dtype=float)
+    C = np.array(C, dtype=float)
+    n = A.shape[0]
+    t = np.ones(n)
+    for _ in range(sweeps):
+        changed = False
+        for i in range(n):
+            r = math.sqrt(float(np.sum(A[i, :] ** 2) - A[i, i] ** 2 + np.sum(B[i, :] ** 2)))
+            c = math.sqrt(float(np.sum(A[:, i] ** 2) - A[i, i] ** 2 + np.sum(C[:, i] ** 2)))
+            if r == 0.0 or c == 0.0:
+                continue
+            f = math.sqrt(r / c)
+            if abs(math.log(f)) > 1e-3:
+                changed = True
+                # x_i = f x'_i: row i divided by f, column i multiplied by f
+                A[i, :] /= f
+                A[:, i] *= f
+                B[i, :] /= f
+                C[:, i] *= f
+                t[i] *= f
+        if not changed:
+            break
+    return A, B, C, t
+
+
+def cascade_realization(sys, name: str = "model") -> control.StateSpace:
+    """A minimal, well-scaled state-space realization of a proper SISO model.
+
+    A :class:`control.TransferFunction` is realized as a cascade of first- and
+    second-order sections (scaled controllable form, poles grouped in increasing
+    magnitude); a :class:`control.StateSpace` is returned unchanged after checks.
+
+    Raises
+    ------
+    NotSISOError, InvalidParameterError, ModelError
+        From :func:`dostudy.lti.convert.as_siso_tf`.
+    ImproperModelError
+        The model has more zeros than poles.
+    """
+    tfm = as_siso_tf(sys, name)
+    num, den = tf_coefficients(tfm)
+    if len(num) > len(den):
+        raise ImproperModelError(
+            f"{name} is improper (relative degree {len(den) - len(num)}); only proper models can be realized"
+        )
+    if isinstance(sys, control.StateSpace):
+        return sys
+    if np.all(num == 0):
+        return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[0.0]])
+    gain = num[0] / den[0]
+    zeros = np.roots(num) if len(num) > 1 else np.array([])
+    poles = np.roots(den) if len(den) > 1 else np.array([])
+    return cascade_from_roots(gain, zeros, poles)
+
+
+def companion_realization(tfm: control.TransferFunction) -> control.StateSpace:
+    """Realization of a proper SISO TF, frequency-scaled companion form then balanced.
+
+    ``s = w0 s_hat`` with ``w0`` the geometric mean of the nonzero pole magnitudes; the
+    controllable canonical form of the normalized polynomials is mapped back by
+    ``A = w0 A_hat``, ``B = w0 B_hat``.  (``control.tf2ss`` lost all accuracy on the
+    14-decade coefficients of ``Q/(1-Q)`` for a 1 kHz Q filter.)
+    """
+    num, den = tf_coefficients(tfm)
+    n = len(den) - 1
+    if len(num) - 1 > n:
+        raise ImproperModelError(
+            f"cannot realize an improper transfer function (relative degree {n - len(num) + 1})"
+        )
+    num = num / den[0]
+    den = den / den[0]
+    if n == 0:
+        return control.ss([], [], [], [[float(num[0])]])
+    roots = np.roots(den)
+    mags = np.abs(roots)
+    mags = mags[mags > 0]
+    w0 = float(np.exp(np.mean(np.log(mags)))) if mags.size else 1.0
+    k = np.arange(n + 1)
+    a_hat = den / w0**k
+    b = np.concatenate([np.zeros(n + 1 - len(num)), num])
+    b_hat = b / w0**k
+    D = b_hat[0]
+    r_hat = b_hat[1:] - D * a_hat[1:]
+    A_hat = np.zeros((n, n))
+    A_hat[0, :] = -a_hat[1:]
+    A_hat[1:, :-1] = np.eye(n - 1)
+    B_hat = np.zeros((n, 1))
+    B_hat[0, 0] = 1.0
+    return diagonal_balance(control.ss(w0 * A_hat, w0 * B_hat, r_hat[None, :], [[D]]))
+
+
+def ss_relative_degree(sys: control.StateSpace, rtol: float = 1e-9) -> int:
+    """Relative degree of a SISO state-space system from its Markov parameters.
+
+    ``d = 0`` if ``D != 0``; else the first ``k`` with ``|C A^(k-1) B|`` above
+    ``rtol * |C| |B| |A|^(k-1)`` (after diagonal balancing).
+    """
+    D = float(np.asarray(sys.D)[0, 0])
+    if D != 0.0:
+        return 0
+    n = sys.nstates
+    if n == 0:
+        raise InvalidParameterError("the zero system has no relative degree")
+    bal = diagonal_balance(control.ss(sys.A, sys.B, sys.C, [[D]]))
+    A, B, C = np.asarray(bal.A), np.asarray(bal.B), np.asarray(bal.C)
+    norm_a = max(float(np.linalg.norm(A, 2)), 1e-300)
+    ref = float(np.linalg.norm(C) * np.linalg.norm(B))
+    v = B.copy()
+    for k in range(1, n + 1):
+        if abs(float((C @ v)[0, 0])) > rtol * ref:
+            return k
+        v = (A @ v) / norm_a  # keep h_k / |A|^(k-1) to avoid overflow
+    raise InvalidParameterError("the system is identically zero (all Markov parameters vanish)")
+
+
+def row_realization(nums: Sequence[np.ndarray], den: np.ndarray) -> control.StateSpace:
+    """Observable canonical realization of the row ``[n_1/den, n_2/den, ...]`` (proper)."""
+    den = np.asarray(den, dtype=float)
+    a0 = den[0]
+    den = den / a0
+    n = len(den) - 1
+    B = np.zeros((n, len(nums)))
+    D = np.zeros((1, len(nums)))
+    for j, num in enumerate(nums):
+        num = np.asarray(num, dtype=float) / a0
+        if len(num) > n + 1:
+            raise ImproperModelError(
+                "improper entry in a DO block; raise the relative degree of Q or the compensator"
+            )
+        num = np.concatenate([np.zeros(n + 1 - len(num)), num])
+        D[0, j] = num[0]
+        B[:, j] = num[1:] - num[0] * den[1:]
+    A = np.zeros((n, n))
+    A[:, 0] = -den[1:]
+    A[:-1, 1:] = np.eye(n - 1)
+    C = np.zeros((1, n))
+    C[0, 0] = 1.0
+    return control.ss(A, B, C, D)
+
+
+def check_grid(*systems) -> np.ndarray:
+    roots = []
+    for s in systems:
+        if isinstance(s, control.StateSpace) and s.nstates:
+            roots.extend(np.linalg.eigvals(np.asarray(s.A, dtype=float)))
+        elif isinstance(s, control.TransferFunction):
+            roots.extend(s.poles())
+            roots.extend(s.zeros())
+    mags = np.abs(np.asarray(roots, dtype=complex))
+    mags = mags[mags > 0]
+    lo, hi = (mags.min() / 100.0, mags.max() * 100.0) if mags.size else (1e-3, 1e3)
+    return np.logspace(math.log10(lo), math.log10(hi), 400)
+
+
+def minimal_if_exact(sys: control.StateSpace, rtol: float) -> control.StateSpace:
+    if sys.nstates == 0:
+        return sys
+    try:
+        red = control.minreal(sys, tol=None, verbose=False)
+    except Exception:  # noqa: BLE001 - slycot/numerical failure: keep the full realization
+        return sys
+    if red.nstates == sys.nstates:
+        return sys
+    w = check_grid(sys)
+    h_full = np.asarray(sys(1j * w)).ravel()
+    h_red = np.asarray(red(1j * w)).ravel()
+    err = np.max(np.abs(h_full - h_red) / np.maximum(np.abs(h_full), 1e-300))
+    return red if err <= rtol else sys

@@ -1,0 +1,55 @@
+"""The HDD study of Kim & Suh (2020), Section 4: config, interpretations, pipeline, analyses, claims.
+
+* :mod:`.config` -- :class:`StudyConfig`, every number the study chooses ([Hz] at this level);
+* :mod:`.interpretation` -- the paper's open points as named options with their meanings;
+* :mod:`.pipeline` -- :func:`build_study`: the three designs and their servo loops;
+* :mod:`.analyses` -- Figures 5, 7-11, the PES comparison and the headline numbers;
+* :mod:`.claims` -- every quantitative claim against its reproduction.
+"""
+
+from . import claims
+from .analyses import (
+    MarginsHz,
+    margins_hz,
+    PESResult,
+    accumulated_pes,
+    band_covering,
+    fig9_time_responses,
+    frequency_grid,
+    frequency_responses,
+    headline_figures,
+    improvement_bands,
+    interpretation_sweep,
+    loop_metrics,
+    pes_comparison,
+    response_hz,
+    welch_psd,
+)
+from .config import CONFIG, StudyConfig
+from .interpretation import INTERPRETATION_OPTIONS, Interpretation
+from .pipeline import Study, build_study
+
+__all__ = [
+    "claims",
+    "MarginsHz",
+    "margins_hz",
+    "PESResult",
+    "accumulated_pes",
+    "band_covering",
+    "fig9_time_responses",
+    "frequency_grid",
+    "frequency_responses",
+    "headline_figures",
+    "improvement_bands",
+    "interpretation_sweep",
+    "loop_metrics",
+    "pes_comparison",
+    "response_hz",
+    "welch_psd",
+    "CONFIG",
+    "StudyConfig",
+    "INTERPRETATION_OPTIONS",
+    "Interpretation",
+    "Study",
+    "build_study",
+]

@@ -1,0 +1,121 @@
+"""Every number the HDD study chooses, in one frozen, validated :class:`StudyConfig`.
+
+The paper (Kim & Suh 2020, Section 4) fixes the plant (Table 1), the weights (Table 2), the
+960 Hz outer-loop crossover and ``alpha = 0.5``; everything else the study has to choose
+(search boxes, sampling rate, seeds, simulation lengths, grids) lives here, in [Hz] at this
+level.  Where to put a new study constant: a new field here, with its unit and why.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ...errors import InvalidParameterError
+from ...validation import check_finite, check_int, check_positive
+
+__all__ = ["StudyConfig", "CONFIG"]
+
+
+def _pair(name: str, value, *, positive: bool = True) -> tuple[float, float]:
+    try:
+        lo, hi = value
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(f"{name} must be a (lo, hi) pair, got {value!r}") from exc
+    check = check_positive if positive else check_finite
+    lo, hi = check(f"{name}[0]", lo), check(f"{name}[1]", hi)
+    if not lo < hi:
+        raise InvalidParameterError(f"{name} must satisfy lo < hi, got {value!r}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """The HDD study's choices (frozen; every field validated).
+
+    Attributes
+    ----------
+    alpha : float
+        Weight of the unified metric, eq. (22) (0.5 in the paper).
+    tau_bounds_hz : (float, float)
+        Search box of the compensator natural frequency ``tau/2 pi`` [Hz] (1 kHz .. 200 kHz).
+    zeta_bounds : (float, float)
+        Search box of the compensator damping ratio [-].
+    optimizer_n_tau, optimizer_n_zeta, optimizer_n_starts, optimizer_local_maxfev : int
+        Grid size and local refinements of the eq. (23) search (a coarse grid suffices: the
+        landscape is smooth, notebook 04).
+    outer_crossover_hz : float
+        Crossover of ``P_id C`` [Hz] (960 Hz, Section 4).
+    regulator_zeta, estimator_ratio, estimator_zeta : float
+        The eq. (28) pole-placement choices (the paper gives neither K nor L).
+    w1_cutoff_hz : float
+        Cutoff of ``W1^-1`` [Hz] (Table 2): the ``"w1_cutoff"`` baseline Q bandwidth.
+    fs_hz : float
+        Sampling rate of the time-domain simulations [Hz] (34 x the 5.93 kHz resonance).
+    seed : int
+        Seed of the random disturbance.
+    pes_duration_s, fig9_duration_s : float
+        Lengths of the random-disturbance (Figure 11) and Figure-9 simulations [s].
+    welch_nperseg : int
+        Welch segment length of the PES spectra [samples].
+    band_grid_hz : (float, float, int)
+        Grid of the improvement-band search ``(f_min [Hz], f_max [Hz], points)``.
+    paper_S_band_hz, paper_T_band_hz : (float, float)
+        The bands the paper reports for ``u_Pin/d`` and ``y/d`` [Hz] (Section 4).
+    """
+
+    alpha: float = 0.5
+    tau_bounds_hz: tuple[float, float] = (1.0e3, 2.0e5)
+    zeta_bounds: tuple[float, float] = (0.05, 1.0)
+    optimizer_n_tau: int = 12
+    optimizer_n_zeta: int = 6
+    optimizer_n_starts: int = 2
+    optimizer_local_maxfev: int = 60
+    outer_crossover_hz: float = 960.0
+    regulator_zeta: float = 0.7
+    estimator_ratio: float = 3.0
+    estimator_zeta: float = 0.7
+    w1_cutoff_hz: float = 1000.0
+    fs_hz: float = 200_000.0
+    seed: int = 20200914
+    pes_duration_s: float = 2.0
+    fig9_duration_s: float = 0.1
+    welch_nperseg: int = 2**14
+    band_grid_hz: tuple[float, float, int] = (1.0, 1.0e5, 3000)
+    paper_S_band_hz: tuple[float, float] = (500.0, 3000.0)
+    paper_T_band_hz: tuple[float, float] = (430.0, 3000.0)
+
+    def __post_init__(self) -> None:
+        a = check_finite("alpha", self.alpha)
+        if not 0.0 <= a <= 1.0:
+            raise InvalidParameterError(f"alpha must lie in [0, 1] (eq. 22), got {a!r}")
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 - frozen dataclass
+        set_("alpha", a)
+        for k in ("tau_bounds_hz", "zeta_bounds", "paper_S_band_hz", "paper_T_band_hz"):
+            set_(k, _pair(k, getattr(self, k)))
+        for k in ("optimizer_n_tau", "optimizer_n_zeta", "optimizer_n_starts", "optimizer_local_maxfev",
+                  "seed", "welch_nperseg"):
+            v = check_int(k, getattr(self, k))
+            if v < (0 if k == "seed" else 1):
+                raise InvalidParameterError(f"{k} must be >= {0 if k == 'seed' else 1}, got {v}")
+            set_(k, v)
+        for k in ("outer_crossover_hz", "regulator_zeta", "estimator_ratio", "estimator_zeta", "w1_cutoff_hz",
+                  "fs_hz", "pes_duration_s", "fig9_duration_s"):
+            set_(k, check_positive(k, getattr(self, k)))
+        if self.estimator_ratio <= 1.0:
+            raise InvalidParameterError(f"estimator_ratio must be > 1, got {self.estimator_ratio}")
+        try:
+            f_lo, f_hi, n = self.band_grid_hz
+        except (TypeError, ValueError) as exc:
+            raise InvalidParameterError(f"band_grid_hz must be (f_min, f_max, n), got {self.band_grid_hz!r}") from exc
+        f_lo, f_hi = _pair("band_grid_hz", (f_lo, f_hi))
+        set_("band_grid_hz", (f_lo, f_hi, check_int("band_grid_hz[2]", n)))
+
+    @property
+    def tau_bounds(self) -> tuple[float, float]:
+        """The compensator search box in [rad/s] (the unit of :mod:`dostudy.do`)."""
+        return (2 * math.pi * self.tau_bounds_hz[0], 2 * math.pi * self.tau_bounds_hz[1])
+
+
+#: The study's configuration (the defaults above).
+CONFIG = StudyConfig()

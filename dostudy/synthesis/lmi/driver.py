@@ -1,0 +1,116 @@
+"""The driver :func:`hinfsyn_lmi`: the stages of :mod:`.stages` in order, and the result."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from ...errors import SynthesisError
+from ..plant import GeneralizedPlant
+from .ladder import AttemptOutcome, design_attempt, design_schedule, ladder_exhausted
+from .options import LmiOptions, ResolvedLmiOptions, make_options
+from .result import Attempt, HinfSynResult, SynthesisDiagnostics
+from .stages import GammaMinimization, minimize_gamma, partition, scale
+
+__all__ = ["hinfsyn_lmi"]
+
+
+def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
+                options: LmiOptions | None = None, **overrides) -> HinfSynResult:
+    """H-infinity output-feedback controller of a continuous-time generalized plant, by LMIs.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant or control.StateSpace
+        Generalized plant; a StateSpace needs ``nmeas`` and ``ncon`` (last outputs /
+        inputs are ``y`` / ``u``, as in ``control.hinfsyn``).
+    nmeas, ncon : int, optional
+        Numbers of measurements and controls (ignored for a GeneralizedPlant).
+    options : LmiOptions, optional
+        The synthesis options (default ``LmiOptions()``); every option is documented there.
+    **overrides
+        Field names of :class:`~.options.LmiOptions` (``gamma``, ``suboptimality``,
+        ``require_stable_controller``, ...), applied to ``options`` with ``dataclasses.replace``.
+
+    Returns
+    -------
+    HinfSynResult
+        Verified: ``gamma`` is the recomputed norm of ``G.lft(K)`` of the original plant and
+        ``gamma <= gamma_solver (1 + verify_rtol)``.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown option name (the message lists the valid ones) or an invalid value.
+    NotStabilizableError
+        ``(A, B2)`` not stabilizable or ``(C2, A)`` not detectable.
+    InfeasibleError
+        The LMIs are infeasible (at the fixed ``gamma``: raise it).
+    SolverInaccurateError
+        The gamma minimization failed numerically (try ``frequency_scaling``, ``balance``).
+    ReconstructionError, VerificationError
+        No design attempt produced a verified controller (raise ``suboptimality`` /
+        ``max_suboptimality`` or the fixed ``gamma``).
+
+    Examples
+    --------
+    >>> import control
+    >>> from dostudy.synthesis.lmi import hinfsyn_lmi
+    >>> # x' = -x + w + u, z = [x; u], y = x + w (regular: D12 = [0; 1], D21 = 1)
+    >>> G = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    >>> r = hinfsyn_lmi(G, 1, 1, suboptimality=1e-3)
+    >>> round(r.gamma_opt, 4), bool(r.gamma <= r.gamma_solver * (1 + 1e-6))
+    (0.7071, True)
+    """
+    t_start = time.perf_counter()
+    requested = make_options(options, **overrides)
+    G = partition(P, nmeas, ncon, requested)
+    opts = requested.resolve(G)
+    S = scale(G, opts)
+    gmin = minimize_gamma(S, opts)
+    attempts: list[Attempt] = []
+    last_error: SynthesisError | None = None
+    for gamma_design, mu in design_schedule(gmin.gamma_opt, opts):
+        outcome = design_attempt(G, gmin.plant, gamma_design, mu, opts)
+        attempts.append(outcome.attempt)
+        if outcome.succeeded:
+            return _result(G, opts, gmin, attempts, outcome, t_start)
+        last_error = outcome.error
+        if opts.mode != "suboptimal":  # only the ladder of the suboptimal mode has a next level
+            raise last_error
+    assert last_error is not None
+    raise ladder_exhausted(last_error, gmin.gamma_opt, opts)
+
+
+def _result(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimization, attempts: list[Attempt],
+            outcome: AttemptOutcome, t_start: float) -> HinfSynResult:
+    """The result of the successful attempt ``outcome`` and the diagnostics of the whole run."""
+    sol, recon, ver = outcome.solution, outcome.reconstruction, outcome.verification
+    # accumulated in the order of the solves (gamma minimization first), as the solver ran them
+    solve_time = gmin.solve_time
+    for a in attempts:
+        st = a.solve_time if a.solve_time is not None else 0.0
+        solve_time += st if math.isfinite(st) else 0.0
+    diagnostics = SynthesisDiagnostics(
+        n=G.n, nw=G.nw, nu=G.nu, nz=G.nz, ny=G.ny, mode=opts.mode, attempts=tuple(attempts),
+        suboptimality=opts.suboptimality, regular=opts.regular, large_problem=opts.large_problem,
+        rebalance_iterations=opts.rebalance_iterations, w0=gmin.plant.w0,
+        gamma_minimization=gmin.steps, z_scaling=gmin.plant.z_scaling,
+        controller_poles=ver.controller_poles, controller_stable=ver.controller_stable, solver="CLARABEL",
+        design_options=opts.design_solver_options, gamma_options=opts.gamma_solver_options, options=opts,
+    )
+    return HinfSynResult(
+        K=recon.K,
+        K_shifted=recon.K_shifted,
+        gamma=float(ver.gamma),
+        gamma_solver=float(sol.gamma),
+        # mode "optimal" minimizes gamma in the design LMI itself
+        gamma_opt=float(gmin.gamma_opt) if opts.mode != "optimal" else float(sol.gamma),
+        status=sol.outcome.status,
+        solve_time=float(solve_time),
+        total_time=time.perf_counter() - t_start,
+        closed_loop_spectral_abscissa=float(ver.spectral_abscissa),
+        fastest_controller_pole=ver.fastest_controller_pole,
+        conditioning=recon.conditioning,
+        diagnostics=diagnostics,
+    )
