@@ -31,6 +31,8 @@ test: $(STAMP)
 	@$(MAKE) --no-print-directory nbval
 	@echo "==> unit and property tests"
 	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q tests
+	@echo "==> doctests (the Examples section of every public entry point)"
+	$(PY) -m pytest -q -p no:cacheprovider --doctest-modules dostudy
 	@$(MAKE) --no-print-directory book-html book-check
 
 # The committed notebooks re-run and compared to their stored outputs (sanitized).

@@ -24,9 +24,9 @@ import control
 import numpy as np
 import pandas as pd
 import scipy
+from dostudy.modelling import hdd_models
 
 from dostudy import loops, simulation
-from dostudy.modelling import hdd_models
 
 OUT = Path(__file__).resolve().parent.parent / "data" / "benchmarks"
 

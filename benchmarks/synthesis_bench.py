@@ -375,7 +375,8 @@ def _write(rows, checks, info, out_dir: Path) -> None:
                 chk = "; ".join(f"{c['check']}: {c['result']}" for c in mine)
             w.writerow([_fmt(r.get(k)) for k in _COLS] + [chk])
     lines = ["# Synthesis benchmark", "",
-             "Written by `python benchmarks/synthesis_bench.py` (see `benchmarks/README.md`). Times are medians of the",
+             "Written by `python benchmarks/synthesis_bench.py` (see `benchmarks/README.md`). "
+             "Times are medians of the",
              "runs column, measured inside a forked child (fork excluded); `gamma_verified` is the",
              "H-infinity norm of `P.lft(K)` recomputed with `dostudy.synthesis.hinfnorm.hinf_norm` on the",
              "original plant (inf if unstable).", "", "## Machine", ""]
@@ -400,7 +401,9 @@ def _write(rows, checks, info, out_dir: Path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python benchmarks/synthesis_bench.py", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog="python benchmarks/synthesis_bench.py", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("--quick", action="store_true", help="sizes 6,12, one run each, no file output")
     ap.add_argument("--repeats", type=int, default=3, help="runs per method for cases of <= 12 states")
     ap.add_argument("--big-repeats", type=int, default=1, help="runs per method for larger cases")

@@ -1,7 +1,7 @@
 """Fast, exact time responses of the continuous-time loops (Figures 9 and 11).
 
 The continuous-time closed loop (plant, outer controller and DO, see
-:mod:`dostudy.loops`) is discretized *exactly* for a held input: zero-order hold
+:mod:`dostudy.servo`) is discretized *exactly* for a held input: zero-order hold
 (piecewise-constant input, the default) or first-order hold (piecewise-linear input,
 the convention of :func:`control.forced_response`), both by one matrix exponential of an
 augmented matrix.  The discrete model is then run by a compiled filter:
@@ -424,6 +424,20 @@ def simulate(
     -------
     dict
         Output name -> response samples (same length as ``u``).
+
+    Examples
+    --------
+    The unit step response of a first-order lag (``tau = 1 ms``) sampled at 10 kHz:
+
+    >>> import math
+    >>> import control
+    >>> import numpy as np
+    >>> from dostudy.simulation import simulate, time_vector
+    >>> lag = control.ss(-1000.0, 1000.0, 1.0, 0.0, outputs=["y"])
+    >>> t = time_vector(0.01, 10_000.0)                  # 100 samples
+    >>> y = simulate(lag, np.ones_like(t), 10_000.0)["y"]
+    >>> len(y), round(float(y[10]), 6), round(1.0 - math.exp(-1.0), 6)  # y(tau) = 1 - 1/e
+    (100, 0.632121, 0.632121)
     """
     s = as_ss(sys)
     if s.ninputs != 1:

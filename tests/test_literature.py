@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from dostudy.synthesis.hinfnorm import hinf_norm, is_hurwitz
+from dostudy.lti.hinfnorm import hinf_norm, is_hurwitz
 
 pytestmark = pytest.mark.filterwarnings("ignore:connect:FutureWarning")  # inside control.augw
 

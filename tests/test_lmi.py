@@ -1,5 +1,6 @@
 """Tests of dostudy.synthesis.lmi: verified LMI H-infinity synthesis."""
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -11,11 +12,24 @@ import pytest
 import scipy.linalg
 from numpy.testing import assert_allclose
 
-from dostudy.errors import InvalidParameterError, NotStabilizableError, SynthesisError
-from dostudy.synthesis.hinfnorm import hinf_norm
-from dostudy.synthesis.lmi import closed_loop, hinfsyn_lmi, shift_controller, unshift_controller
+from dostudy.errors import InvalidParameterError, NotStabilizableError, SynthesisError, VerificationError
+from dostudy.lti.hinfnorm import hinf_norm
+from dostudy.models import table2_weights
+from dostudy.synthesis.lmi import (
+    OPTION_NAMES,
+    REGULAR_SUBOPTIMALITY,
+    SINGULAR_SUBOPTIMALITY,
+    LmiOptions,
+    hinfsyn_lmi,
+    make_options,
+)
+from dostudy.synthesis.lmi.ladder import design_schedule
+from dostudy.synthesis.lmi.stages import design_solve, minimize_gamma, partition, reconstruct, scale, verify
+from dostudy.synthesis.loop_shift import shift_controller, unshift_controller
 from dostudy.synthesis.plant import GeneralizedPlant, generalized_plant
-from dostudy.weights import table2_weights
+
+# the closed loop u = K y of the original plant (the lmi module's closed_loop is now GeneralizedPlant.lft)
+closed_loop = GeneralizedPlant.lft
 
 #: two hinf_norm values of the same system (different realizations) agree to 2 x 2 rtol (rtol = 1e-6)
 HINF_RTOL = 5e-6
@@ -35,11 +49,11 @@ def _riccati_reference_gamma(eps: float, timeout: float = 60.0) -> float:
     code = textwrap.dedent(
         f"""
         import numpy as np, control
-        from dostudy.modelling import hdd_models
-        from dostudy.weights import table2_weights
+        from dostudy.models import hdd_models
+        from dostudy.models import table2_weights
         from dostudy.synthesis.plant import fictitious_plant, generalized_plant
-        from dostudy.synthesis.lmi import closed_loop, unshift_controller
-        from dostudy.synthesis.hinfnorm import hinf_norm
+        from dostudy.synthesis.loop_shift import unshift_controller
+        from dostudy.lti.hinfnorm import hinf_norm
         m = hdd_models(); W1, W2 = table2_weights()
         G = generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2)
         eps = {eps!r}
@@ -49,7 +63,7 @@ def _riccati_reference_gamma(eps: float, timeout: float = 60.0) -> float:
         D = np.block([[G.D11, np.zeros((2, 1)), G.D12], [G.D21, np.array([[eps]]), np.zeros((1, 1))]])
         Ks, _, _, _ = control.hinfsyn(control.ss(G.A, B, C, D), 1, 1)
         K = unshift_controller(Ks, G.D22)
-        print(repr(hinf_norm(closed_loop(G, K))))
+        print(repr(hinf_norm(G.lft(K))))
         """
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout,
@@ -221,7 +235,7 @@ def test_require_stable_controller(hdd_plant, hdd_result):
 
 def test_24_state_regular_plant_matches_riccati():
     # a regular mixed-sensitivity plant of the synthesis benchmark (24 states): large-problem defaults
-    from dostudy.bench import random_case
+    from benchmarks.synthesis_bench import random_case
 
     case = random_case(24)
     G = GeneralizedPlant.from_ss(case.P, nmeas=case.nmeas, ncon=case.ncon)
@@ -247,3 +261,182 @@ def test_regular_and_singular_default_suboptimality(hdd_result):
     r = hinfsyn_lmi(G)
     assert r.info["regular"] is True and r.info["suboptimality"] == 1e-5
     assert r.gamma <= r.gamma_opt * (1 + 1e-5) * (1 + 1e-6)
+
+
+# --------------------------------------------------------------------------------------
+# options, immutable diagnostics, stages on their own
+# --------------------------------------------------------------------------------------
+def _tiny_plant() -> GeneralizedPlant:
+    """x' = -x + w + u, z = [x; u], y = x + w: one state, regular (gamma_opt = 1/sqrt(2))."""
+    sys_ = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    return GeneralizedPlant(sys_, nw=1, nu=1, nz=2, ny=1)
+
+
+def test_options_frozen_and_validated():
+    o = LmiOptions()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        o.suboptimality = 1e-2
+    # the messages of the former keyword interface
+    for kw, msg in [({"suboptimality": -1.0}, "suboptimality must be finite and >= 0.0"),
+                    ({"mode": "best"}, "mode must be one of"),
+                    ({"mode": "fixed"}, "mode 'fixed' needs a finite gamma > 0"),
+                    ({"gamma": float("nan")}, "mode 'fixed' needs a finite gamma > 0"),
+                    ({"mode": "optimal", "gamma": 3.0}, "gamma is only used with mode='fixed'"),
+                    ({"solver_tol": 0.1}, r"solver_tol must be in \(0, 1e-2\)"),
+                    ({"rebalance_iterations": -1}, "rebalance_iterations must be >= 0"),
+                    ({"direct_solve_method": "mkl"}, "direct_solve_method must be 'auto', 'faer' or 'qdldl'"),
+                    ({"solver_threads": 0}, "solver_threads must be >= 1"),
+                    ({"large_problem_states": 2.5}, "large_problem_states must be an integer >= 0"),
+                    ({"frequency_scaling": "fast"}, "frequency_scaling must be 'auto', a float or None"),
+                    ({"frequency_scaling": -1.0}, "frequency_scaling must be > 0"),
+                    ({"max_controller_pole": float("nan")}, "max_controller_pole must be > 0")]:
+        with pytest.raises(InvalidParameterError, match=msg):
+            LmiOptions(**kw)
+    # dataclasses.replace re-validates
+    with pytest.raises(InvalidParameterError, match="suboptimality"):
+        dataclasses.replace(o, suboptimality=-1.0)
+    # unknown override: named, and the valid names listed (one definition of every option)
+    valid = r"'sub_optimality'.*valid options: mode, gamma, suboptimality"
+    with pytest.raises(InvalidParameterError, match=valid):
+        hinfsyn_lmi(_tiny_plant(), sub_optimality=1e-3)
+    with pytest.raises(InvalidParameterError, match="options must be an LmiOptions"):
+        hinfsyn_lmi(_tiny_plant(), options={"suboptimality": 1e-3})
+    assert set(OPTION_NAMES) == {f.name for f in dataclasses.fields(LmiOptions)}
+    assert make_options(LmiOptions(suboptimality=1e-3), gamma=2.0).effective_mode == "fixed"
+
+
+def test_options_resolve_size_and_regularity_defaults(hdd_plant):
+    r = LmiOptions().resolve(hdd_plant)  # 6 states, singular (D21 = 0)
+    assert (r.mode, r.suboptimality, r.rebalance_iterations, r.solver_tol, r.gamma_solver_tol,
+            r.direct_solve_method, r.regular, r.large_problem) == (
+        "suboptimal", SINGULAR_SUBOPTIMALITY, 2, 1e-9, 1e-10, "qdldl", False, False)
+    big = LmiOptions(large_problem_states=0).resolve(_tiny_plant())  # 1 state > 0: large-problem defaults
+    assert (big.suboptimality, big.rebalance_iterations, big.solver_tol, big.gamma_solver_tol,
+            big.direct_solve_method, big.regular, big.large_problem) == (
+        REGULAR_SUBOPTIMALITY, 0, 1e-8, 1e-8, "faer", True, True)
+    # explicit values are kept; the Clarabel options carry every tolerance explicitly
+    keep = LmiOptions(gamma=2.0, solver_tol=1e-7, direct_solve_method="faer").resolve(hdd_plant)
+    assert keep.mode == "fixed" and keep.solver_tol == 1e-7 and keep.direct_solve_method == "faer"
+    assert dict(keep.design_solver_options) == dict(tol_gap_abs=1e-7, tol_gap_rel=1e-7, tol_feas=1e-7,
+                                                    max_iter=400, direct_solve_method="faer", max_threads=1)
+    assert keep.gamma_solver_options["static_regularization_constant"] == 1e-12
+
+
+def test_options_object_and_keywords_agree():
+    G = _tiny_plant()
+    a = hinfsyn_lmi(G, suboptimality=1e-3, coupling_margin=1e-2)
+    b = hinfsyn_lmi(G, options=LmiOptions(suboptimality=1e-3, coupling_margin=1e-2))
+    c = hinfsyn_lmi(G, options=LmiOptions(suboptimality=1e-3), coupling_margin=1e-2)  # override on top
+    for r in (b, c):
+        assert (r.gamma, r.gamma_solver, r.gamma_opt) == (a.gamma, a.gamma_solver, a.gamma_opt)
+    assert c.diagnostics.options.coupling_margin == 1e-2
+
+
+def test_result_and_diagnostics_are_immutable(hdd_result):
+    r = hdd_result
+    # the keys read by tests and notebooks stay readable
+    for key in ("attempts", "controller_stable", "regular", "suboptimality", "large_problem", "w0",
+                "gamma_minimization", "z_scaling", "controller_poles", "design_options", "gamma_options"):
+        assert key in r.info
+    assert r.info.get("stable_q_fallback", False) is False and len(r.info["attempts"]) >= 1
+    assert r.info["attempts"][-1]["gamma_verified"] == r.gamma
+    assert r.conditioning["w0"] == r.info["w0"] > 0
+    with pytest.raises(TypeError):
+        r.info["stable_q_fallback"] = True
+    with pytest.raises(TypeError):
+        r.info["attempts"][0]["status"] = "optimal"
+    with pytest.raises(TypeError):
+        r.conditioning["w0"] = 1.0
+    with pytest.raises(TypeError):
+        r.info["design_options"]["max_iter"] = 1
+    with pytest.raises(TypeError):
+        r.info["gamma_minimization"][0]["options"]["tol_feas"] = 1.0
+    with pytest.raises(AttributeError):
+        r.info["attempts"].append(None)  # a tuple
+    with pytest.raises(ValueError, match="read-only"):
+        r.info["controller_poles"][0] = 0.0
+    for obj, name in ((r, "gamma"), (r.diagnostics, "attempts"), (r.diagnostics.attempts[0], "error"),
+                      (r.conditioning, "w0"), (r.diagnostics.options, "suboptimality")):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, name, None)
+    # a flagged copy is a new result; the original is unchanged
+    flagged = r.replace_diagnostics(stable_q_fallback=True)
+    assert flagged.info["stable_q_fallback"] is True and r.info["stable_q_fallback"] is False
+    assert flagged.K is r.K and flagged.diagnostics.attempts is r.diagnostics.attempts
+
+
+def test_stages_one_by_one_on_a_tiny_plant():
+    G0 = _tiny_plant()
+    G = partition(G0.sys, 1, 1)  # a StateSpace is partitioned (and PBH-checked)
+    assert (G.n, G.nw, G.nu, G.nz, G.ny) == (1, 1, 1, 2, 1)
+    with pytest.raises(InvalidParameterError, match="nmeas and ncon"):
+        partition(G0.sys)
+    opts = LmiOptions().resolve(G)
+    S = scale(G, opts)
+    assert S.w0 == 1.0 and S.z_scaling == 1.0  # |eig(A)| = 1 rad/s
+    gm = minimize_gamma(S, opts)
+    assert_allclose(gm.gamma_opt, 1 / math.sqrt(2), rtol=1e-6)
+    assert len(gm.steps) == opts.rebalance_iterations + 1
+    (gd, mu), *rest = design_schedule(gm.gamma_opt, opts)
+    assert gd == gm.gamma_opt * (1 + opts.suboptimality) and mu == opts.coupling_margin and rest
+    sol = design_solve(gm.plant, gd, mu, opts)
+    assert sol.solved and sol.gamma == gd and sol.outcome.status in ("optimal", "optimal_inaccurate")
+    with pytest.raises(ValueError, match="read-only"):
+        sol.X[0, 0] = 0.0
+    rec = reconstruct(gm.plant, sol, G)
+    ver = verify(G, rec.K, sol.gamma, opts)
+    assert ver.passed and ver.spectral_abscissa < 0 and ver.gamma <= gd * (1 + 1e-6)
+    # the stages are the driver: same numbers
+    r = hinfsyn_lmi(G)
+    assert (r.gamma, r.gamma_solver, r.gamma_opt) == (ver.gamma, sol.gamma, gm.gamma_opt)
+    assert_allclose(np.asarray(r.K.D), np.asarray(rec.K.D), rtol=0, atol=0)
+    # below the optimum the design LMI is infeasible: the stage raises (or reports, on request)
+    low = design_solve(gm.plant, 0.5 * gm.gamma_opt, mu, opts, raise_on_failure=False)
+    assert not low.solved
+    with pytest.raises(SynthesisError):
+        low.check()
+
+
+def test_verify_rejects_a_perturbed_controller(hdd_plant, hdd_result):
+    r, opts = hdd_result, hdd_result.diagnostics.options
+    assert verify(hdd_plant, r.K, r.gamma_solver, opts).gamma == r.gamma  # the accepted controller passes
+    K = r.K
+    bad = control.ss(K.A, K.B, K.C, 10.0 * np.asarray(K.D))  # feedthrough x 10
+    with pytest.raises(VerificationError, match="not Hurwitz"):
+        verify(hdd_plant, bad, r.gamma_solver, opts)
+    rep = verify(hdd_plant, bad, r.gamma_solver, opts, raise_on_failure=False)
+    assert not rep.passed and rep.spectral_abscissa > 0 and rep.gamma is None
+    # the norm check and the controller-pole checks are independent of the design solve too
+    with pytest.raises(VerificationError, match="exceeds the solver bound"):
+        verify(hdd_plant, K, 0.9 * r.gamma, opts)
+    if not r.info["controller_stable"]:
+        with pytest.raises(VerificationError, match="unstable"):
+            verify(hdd_plant, K, r.gamma_solver, dataclasses.replace(opts, require_stable_controller=True))
+    with pytest.raises(VerificationError, match="max_controller_pole"):
+        verify(hdd_plant, K, r.gamma_solver, dataclasses.replace(opts, max_controller_pole=1.0))
+
+
+def test_stable_q_fallback_recorded_immutably(hdd_plant, monkeypatch):
+    calls = []
+
+    def no_stable_q(G, *, options=None, **overrides):
+        calls.append(dict(overrides))
+        if overrides.get("require_stable_controller"):
+            raise VerificationError("no stable controller on the ladder (simulated)")
+        return hinfsyn_lmi(G, options=options, **overrides)
+
+    from dostudy.synthesis import design  # the stable-Q policy of design_q (owner of _synthesize_q)
+
+    monkeypatch.setattr(design, "hinfsyn_lmi", no_stable_q)
+    res = design._synthesize_q(hdd_plant, "prefer", {"options": LmiOptions(suboptimality=2e-3),
+                                                      "max_suboptimality": 0.05})
+    assert res.info["stable_q_fallback"] is True and res.diagnostics.stable_q_fallback
+    assert res.diagnostics.options.suboptimality == 2e-3 and res.diagnostics.options.max_suboptimality == 0.05
+    assert calls == [{"require_stable_controller": True}, {}]
+    with pytest.raises(VerificationError):
+        design._synthesize_q(hdd_plant, "require", {})
+    # an unknown synthesis keyword of design_q is rejected before any solve
+    calls.clear()
+    with pytest.raises(InvalidParameterError, match="'suboptimal'"):
+        design._synthesize_q(hdd_plant, "prefer", {"suboptimal": 1e-3})
+    assert calls == []

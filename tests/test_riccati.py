@@ -20,7 +20,7 @@ from dostudy.errors import (
     RiccatiError,
     RiccatiTimeoutError,
 )
-from dostudy.synthesis.hinfnorm import hinf_norm, is_hurwitz
+from dostudy.lti.hinfnorm import hinf_norm, is_hurwitz
 from dostudy.synthesis.riccati import regularize, riccati_hinfsyn, riccati_reference
 
 pytestmark = pytest.mark.filterwarnings("ignore:connect:FutureWarning")  # inside control.augw

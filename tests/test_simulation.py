@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from dostudy import loops, simulation
-from dostudy.analysis import welch_psd
+from dostudy.studies.hdd import welch_psd
 from dostudy.errors import InvalidParameterError, ModelError
-from dostudy.modelling import hdd_models
+from dostudy.models import hdd_models
 
 FS = 10_000.0
 

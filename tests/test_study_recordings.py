@@ -21,7 +21,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 
 import run_study  # noqa: E402
 
-from dostudy.recording import read_recording  # noqa: E402
+from dostudy.io.recording import read_recording  # noqa: E402
 
 RECORDINGS = ROOT / "book" / "recordings"
 DECLARED = [
@@ -78,7 +78,7 @@ def test_declared_recording_is_well_formed(stem, name):
 
 
 def test_hdd_plant_spectra_match_the_models():
-    from dostudy.modelling import hdd_models
+    from dostudy.models import hdd_models
 
     m = hdd_models()
     rec = _read("01_conventional_do_spectra.rrd")
@@ -88,7 +88,7 @@ def test_hdd_plant_spectra_match_the_models():
 
 
 def test_weight_spectra_match_table2():
-    from dostudy.weights import table2_weights
+    from dostudy.models import table2_weights
 
     W1, W2 = table2_weights()
     rec = _read("02_framework_spectra.rrd")
@@ -103,8 +103,8 @@ def test_allpass_factor_has_unit_gain():
 
 
 def test_hdd_outer_loop_and_sensitivity_match_the_library():
-    from dostudy.loops import outer_loop
-    from dostudy.modelling import hdd_models
+    from dostudy.servo import outer_loop
+    from dostudy.models import hdd_models
 
     m = hdd_models()
     C = outer_loop(m.P_n, m.P_id).C

@@ -7,6 +7,7 @@ rerun-sdk and edits ``index.html`` so that it needs nothing from the internet (s
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import socket
@@ -15,7 +16,7 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
-from dostudy.errors import OptionalDependencyError, RecordingError
+from dostudy.errors import InvalidParameterError, OptionalDependencyError, RecordingError
 
 try:
     import rerun as rr

@@ -1,4 +1,4 @@
-"""Low-pass compensators of eqs. (19)-(20) and the phase loss behind Propositions 1-2 (Kim & Suh 2020, Section 3.2).
+"""Low-pass compensators of eqs. (19)-(20) and the phase loss of Propositions 1-2 (Kim & Suh 2020, 3.2).
 
 ``C_comp1`` has unit DC gain and the relative degree of ``P_n`` so that the realized DO is
 proper.  Natural frequencies ``tau`` are in [rad/s] (the unit of the formulas); the study
@@ -46,6 +46,15 @@ class CompensatorSpec:
     -----
     Eq. (19) is the special case ``complex_poles = ()``.  The relative degree is
     ``d = 2 p + q``; the empty spec is the identity (``d = 0``).
+
+    Examples
+    --------
+    >>> from dostudy.do.compensator import CompensatorSpec
+    >>> spec = CompensatorSpec(real_poles=(2000.0,), complex_poles=((5000.0, 0.7),))
+    >>> spec.structure, spec.relative_degree        # (p, q) and d = 2 p + q
+    ((1, 1), 3)
+    >>> round(float(spec.transfer_function().dcgain()), 12)
+    1.0
     """
 
     real_poles: tuple[float, ...] = ()

@@ -91,6 +91,16 @@ def allpass_inverse(P_n) -> AllpassInverse:
         ``P_n`` is improper.
     InvalidParameterError
         ``P_n`` is identically zero or contains NaN/inf.
+
+    Examples
+    --------
+    >>> import control
+    >>> from dostudy.do.inverse import allpass_inverse
+    >>> inv = allpass_inverse(control.tf([-1.0, 1.0], [1.0, 2.0, 1.0]))  # (1 - s) / (s + 1)^2
+    >>> inv.relative_degree, inv.n_unstable_zeros, inv.B_bar.round(9).tolist()  # B_bar = -s - 1
+    (1, 1, [-1.0, -1.0])
+    >>> round(float(abs(inv.allpass(3j))), 9), round(float(inv.allpass(0).real), 9)  # all-pass, +1 at DC
+    (1.0, 1.0)
     """
     tfm = as_siso_tf(P_n, "P_n")
     d = relative_degree(tfm)  # raises for the zero transfer function

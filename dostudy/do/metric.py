@@ -11,6 +11,10 @@ On the Nyquist curve of an open loop ``L(j w)`` (negative feedback):
 
 Frequencies are in [rad/s] throughout.  Where to add a new metric: here if it reads a
 Nyquist curve for the DO design; :mod:`dostudy.lti.margins` if it is a classical margin.
+
+This module is longer than 600 lines because eq. (22) and eq. (23) belong together: the
+metric, its result type, the compensator search that maximizes it and the Propositions table
+that reads it (about 660 lines, a third of them docstrings).
 """
 
 from __future__ import annotations
@@ -249,13 +253,25 @@ def nyquist_metrics(
         ``L`` has a pole on the imaginary axis other than at the origin.
     IllPosedError
         ``1 + L(inf) = 0``.
+
+    Examples
+    --------
+    >>> import control
+    >>> from dostudy.do.metric import nyquist_metrics
+    >>> m = nyquist_metrics(control.tf([2.0], [1.0, 3.0, 3.0, 1.0]))  # L = 2 / (s + 1)^3
+    >>> round(float(m.r1), 3), round(float(m.r2), 3), round(float(m.M), 3)  # M = 0.6/2 + 0.5/0.25
+    (0.6, 0.25, 2.3)
+    >>> round(float(m.gm), 3), bool(m.closed_loop_stable)
+    (4.0, True)
     """
     a = _check_alpha(alpha)
     if r2_rule not in R2_RULES:
         raise InvalidParameterError(f"r2_rule must be one of {R2_RULES}, got {r2_rule!r}")
     if no_crossover not in NO_CROSSOVER_RULES:
         raise InvalidParameterError(f"no_crossover must be one of {NO_CROSSOVER_RULES}, got {no_crossover!r}")
-    curve = nyquist_curve(L, w_min=w_min, w_max=w_max, points_per_decade=points_per_decade, origin_tol=origin_tol)
+    curve = nyquist_curve(
+        L, w_min=w_min, w_max=w_max, points_per_decade=points_per_decade, origin_tol=origin_tol
+    )
     loop, w = curve
     mg = loop_margins(L, stability_tol=stability_tol, curve=curve)
     w_c, w_180 = mg.w_gain_crossings, mg.w_phase_crossings

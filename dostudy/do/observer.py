@@ -160,6 +160,24 @@ def _input_row(P_n, F: control.TransferFunction | None) -> control.StateSpace:
     return diagonal_balance(row)
 
 
+def _product_block(
+    Q_shift: control.StateSpace, P_n, F: control.TransferFunction | None
+) -> control.StateSpace:
+    """``[y, u_C] -> Q/(1-Q) F (inverse y - allpass u_C)`` over one denominator (balanced).
+
+    For an input row ``F [inverse, -allpass]`` that is improper on its own (``degree_rule="proper"``
+    with a compensator of lower degree than ``P_n``, made proper by a strictly proper ``Q``).
+    """
+    n_y, n_u, den = inverse_row_polynomials(P_n)
+    nf, df = tf_coefficients(F) if F is not None else (np.array([1.0]), np.array([1.0]))
+    ns, ds = tf_coefficients(as_siso_tf(Q_shift, "Q_shifted"))
+    lead = np.polymul(ns, nf)
+    row = row_realization(
+        [np.polymul(lead, n_y), -np.polymul(lead, n_u)], np.polymul(np.polymul(ds, df), den)
+    )
+    return diagonal_balance(row)
+
+
 def _lti_or_spec(obj, name: str) -> tuple[control.TransferFunction, CompensatorSpec | None]:
     if isinstance(obj, CompensatorSpec):
         return obj.transfer_function(), obj
@@ -253,8 +271,8 @@ def do_controller(
     >>> P_n = control.tf([1.0], [1.0, 1.0])
     >>> Q = control.tf([10.0], [1.0, 11.0])          # Q(0) = 10/11, strictly proper
     >>> do = do_controller(Q, P_n, compensator=CompensatorSpec(real_poles=(100.0,)))
-    >>> do.model_type.name, do.order
-    ('MP_STRICTLY_PROPER', 2)
+    >>> do.model_type.name, do.order   # Q/(1-Q) = 10/(s+1) cancels P_n^-1 = s+1 exactly
+    ('MP_STRICTLY_PROPER', 1)
     """
     if degree_rule not in ("match", "proper"):
         raise InvalidParameterError(f"degree_rule must be 'match' or 'proper', got {degree_rule!r}")
@@ -335,7 +353,11 @@ def do_controller(
     for f in (comp_tf, filt_tf):
         if f is not None:
             F_row = f if F_row is None else F_row * f
-    block = diagonal_balance(control.series(_input_row(P_n, F_row), Q_shift))
+    if relative_degree(F) < 0:
+        # the input row alone is improper (as for C_DO above): realize the product
+        block = _product_block(Q_shift, P_n, F_row)
+    else:
+        block = diagonal_balance(control.series(_input_row(P_n, F_row), Q_shift))
     design = tuple(
         (k, float(getattr(q_design_or_Q, k))) for k in ("gamma",) if hasattr(q_design_or_Q, k)
     )

@@ -62,6 +62,16 @@ def order_formula(W1, W2, P_r, P_n) -> OrderCount:
     ``deg(B_s B_bar) + d = deg A = O(P_n)`` when the compensator has exactly the relative degree
     ``d`` of ``P_n``; the compensator's poles *are* those states.  An optional filter adds its
     own order on top.
+
+    Examples
+    --------
+    >>> from dostudy.do.orders import order_formula
+    >>> from dostudy.models import hdd_models, table2_weights
+    >>> m = hdd_models()
+    >>> W1, W2 = table2_weights()
+    >>> c = order_formula(W1, W2, m.P_r, m.P_n)
+    >>> c.O_Q, c.O_DO                       # 2 + 2 + 2 and 6 + 2 (Section 5.2)
+    (6, 8)
     """
     o = [model_order(x) for x in (W1, W2, P_r, P_n)]
     O_Q = o[0] + o[1] + o[2]

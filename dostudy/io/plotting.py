@@ -16,8 +16,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ._inputs import as_1d_finite, frequency_grid, frequency_response
 from ..errors import InvalidParameterError, OptionalDependencyError
+from ._inputs import as_1d_finite, frequency_grid, frequency_response
 
 try:
     from matplotlib.figure import Figure

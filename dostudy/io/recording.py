@@ -23,22 +23,23 @@ Conventions
 
 Where the book keeps them and how its viewer is staged is book tooling: ``tools/book_paths.py``
 and ``tools/viewer.py`` in the repository, not part of the package.
+
+This module is longer than 600 lines because the writers and the reader share one entity-path
+and blueprint convention that must stay in one place (about 630 lines, half docstrings).
 """
 
 from __future__ import annotations
 
-import math
 import os
 import re
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ._inputs import as_1d_finite, frequency_grid, frequency_response
 from ..errors import InvalidParameterError, OptionalDependencyError, RecordingError
+from ._inputs import as_1d_finite, frequency_grid, frequency_response
 
 try:  # rerun is an optional dependency (extra "recording")
     import rerun as rr

@@ -165,6 +165,17 @@ def hinf_norm(
         ``sys`` is not a continuous-time LTI system.
     InvalidParameterError
         NaN/inf in the system or invalid tolerances.
+
+    Examples
+    --------
+    A resonance with damping 0.1: peak ``1 / (2 zeta sqrt(1 - zeta^2))`` at ``sqrt(1 - 2 zeta^2)``:
+
+    >>> import math
+    >>> import control
+    >>> from dostudy.lti.hinfnorm import hinf_norm
+    >>> g, w = hinf_norm(control.tf([1.0], [1.0, 0.2, 1.0]), return_frequency=True)
+    >>> round(float(g), 4), round(1.0 / (0.2 * math.sqrt(0.99)), 4), round(float(w), 3)
+    (5.0252, 5.0252, 0.99)
     """
     res = hinf_norm_details(sys, rtol=rtol, imag_tol=imag_tol, max_iter=max_iter, n_grid=n_grid)
     if return_frequency:

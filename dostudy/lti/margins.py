@@ -244,14 +244,17 @@ class LoopMargins:
     gain_margins : numpy.ndarray
         ``1/|L(j w_180)|`` at each phase crossover [-].
     phase_margins_deg : numpy.ndarray
-        ``angle L(j w_c) + 180`` wrapped to ``[-180, 180)`` at each gain crossover [deg].
+        ``180 - |angle L(j w_c)|`` (angle in ``(-180, 180]``) at each gain crossover [deg]: the
+        angular distance of the crossing from ``-1``, in ``[0, 180]``, whether a phase lag or
+        a lead would reach it (:func:`control.stability_margins` gives the lead case a minus
+        sign; the distance is the robustness a designer reads).
     gm, gm_db : float
         The gain margin closest to 0 dB (the :func:`control.stability_margins` convention;
         ``inf`` if there is no phase crossover) [-], [dB].
     w_gm : float
         Its frequency [rad/s] (nan if none).
     pm_deg : float
-        The phase margin of smallest magnitude [deg] (``inf`` if no gain crossover).
+        The smallest phase margin [deg] (``inf`` if no gain crossover).
     w_pm : float
         Its frequency [rad/s] (nan if none).
     modulus_margin : float
@@ -393,7 +396,7 @@ def loop_margins(
 
     gain_margins = 1.0 / np.abs(h_180) if w_180.size else np.array([])
     h_c = loop(w_c) if w_c.size else np.array([], dtype=complex)
-    phase_margins = np.remainder(np.angle(h_c, deg=True), 360.0) - 180.0 if w_c.size else np.array([])
+    phase_margins = 180.0 - np.abs(np.angle(h_c, deg=True)) if w_c.size else np.array([])
     if gain_margins.size:
         i = int(np.argmin(np.abs(np.log(gain_margins))))
         gm, w_gm = float(gain_margins[i]), float(w_180[i])

@@ -105,6 +105,14 @@ def classify(sys, tol: float = IMAG_AXIS_TOL) -> ModelClass:
         SISO continuous-time model.
     tol : float
         Relative tolerance for a root to count as on the imaginary axis.
+
+    Examples
+    --------
+    >>> import control
+    >>> from dostudy.models.classify import classify
+    >>> c = classify(control.tf([1.0, -1.0], [1.0, 3.0, 2.0]))  # (s - 1) / ((s + 1)(s + 2))
+    >>> c.stable, c.minimum_phase, c.relative_degree, c.model_type.name
+    (True, False, 1, 'NMP_STRICTLY_PROPER')
     """
     tfm = as_siso_tf(sys)
     num, den = tf_coefficients(tfm)
@@ -143,6 +151,14 @@ def factorize(sys, tol: float = IMAG_AXIS_TOL) -> Factorization:
     ImaginaryAxisError
         A zero lies on the imaginary axis: it is neither stable nor mirrorable and the
         inverse of eqs. (16)-(18) does not exist. Move the zero off the axis.
+
+    Examples
+    --------
+    >>> import control
+    >>> from dostudy.models.classify import factorize
+    >>> f = factorize(control.tf([2.0, 2.0, -4.0], [1.0, 4.0, 3.0]))  # 2 (s + 2)(s - 1) / ((s + 1)(s + 3))
+    >>> float(f.gain), f.B_s.round(9).tolist(), f.B_us.round(9).tolist(), f.A.tolist()
+    (2.0, [1.0, 2.0], [1.0, -1.0], [1.0, 4.0, 3.0])
     """
     tfm = as_siso_tf(sys)
     num, den = tf_coefficients(tfm)

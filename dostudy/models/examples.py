@@ -1,4 +1,4 @@
-"""Example plants beyond the HDD: random nominal models of every Table 3 type (property tests, notebook 06)."""
+"""Example plants beyond the HDD: random nominal models of every Table 3 type (tests, notebook 06)."""
 
 from __future__ import annotations
 

@@ -28,6 +28,13 @@ def hdd_models(params: HDDParameters | None = None) -> HDDModels:
     ----------
     params : HDDParameters, optional
         Defaults to Table 1 (``data/hdd_table1.toml``, shipped with the package).
+
+    Examples
+    --------
+    >>> from dostudy.models.hdd import hdd_models
+    >>> m = hdd_models()                    # Table 1
+    >>> round(m.params.resonance_frequency_hz), len(m.P_n.poles()), len(m.P_id.poles())
+    (5930, 2, 4)
     """
     p = params if params is not None else load_hdd_parameters()
     Kt, Jm, Bd, Ks = p.torque_constant, p.inertia, p.damping_coefficient, p.spring_coefficient

@@ -120,7 +120,9 @@ def _read_toml(path, default: str) -> dict:
         with source.open("rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError as exc:
-        raise InvalidParameterError(f"parameter file {str(source)!r} not found: give an existing TOML path") from exc
+        raise InvalidParameterError(
+            f"parameter file {str(source)!r} not found: give an existing TOML path"
+        ) from exc
     except tomllib.TOMLDecodeError as exc:
         raise InvalidParameterError(f"parameter file {str(source)!r} is not valid TOML: {exc}") from exc
 

@@ -38,6 +38,15 @@ def sp_weight(M_db: float, A_db: float, wb_hz: float, n: int = 1) -> control.Tra
     ------
     InvalidParameterError
         NaN/inf, ``wb_hz <= 0``, ``n < 1`` or ``M_db == A_db``.
+
+    Examples
+    --------
+    >>> from dostudy.models.weights import sp_weight
+    >>> W1 = sp_weight(M_db=0.0, A_db=-40.0, wb_hz=1000.0, n=2)     # W1 of Table 2
+    >>> round(float(abs(W1(0))), 6), round(float(abs(W1(1e12j))), 6)  # 1/A and 1/M
+    (100.0, 1.0)
+    >>> len(W1.poles())
+    2
     """
     spec = WeightSpec(M_db, A_db, wb_hz, n)  # validates
     return weight_from_spec(spec)

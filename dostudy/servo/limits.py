@@ -1,4 +1,4 @@
-"""Trial and error made explicit: the stability limit of the conventional DO and the baseline Q bandwidth rules."""
+"""Trial and error made explicit: the conventional DO's stability limit and the baseline Q bandwidth rules."""
 
 from __future__ import annotations
 
@@ -98,6 +98,19 @@ def conventional_do_stability_limit(
     InvalidParameterError
         Bad range, or the loop is already unstable at ``f_lo_hz``, or stays stable up to
         ``f_hi_hz`` (then widen the range).
+
+    Examples
+    --------
+    The HDD loop with the 960 Hz outer controller of Section 4:
+
+    >>> from dostudy.models import hdd_models
+    >>> from dostudy.servo.limits import conventional_do_stability_limit
+    >>> from dostudy.servo.outer import outer_loop
+    >>> m = hdd_models()
+    >>> C = outer_loop(m.P_n, m.P_id, crossover_hz=960.0).C
+    >>> lim = conventional_do_stability_limit(m.P_n, m.P_id, C)
+    >>> round(lim.limit_hz, -1), bool(lim.stable_hz < lim.limit_hz < lim.unstable_hz)
+    (2550.0, True)
     """
     lo = check_positive("f_lo_hz", f_lo_hz)
     hi = check_positive("f_hi_hz", f_hi_hz)

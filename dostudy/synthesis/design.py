@@ -201,6 +201,18 @@ def design_q(
         From the synthesis.
     VerificationError
         The synthesis result failed verification, or the loop of Theorem 1 is unstable.
+
+    Examples
+    --------
+    The HDD problem of Section 4 (about a second):
+
+    >>> from dostudy.models import hdd_models, table2_weights
+    >>> from dostudy.synthesis.design import design_q
+    >>> m = hdd_models()
+    >>> W1, W2 = table2_weights()
+    >>> qd = design_q(m.P_id, m.P_n, W1, W2)
+    >>> round(float(qd.gamma), 2), qd.Q.nstates
+    (3.09, 6)
     """
     if inverse_model not in INVERSE_MODEL_CHOICES:
         raise InvalidParameterError(

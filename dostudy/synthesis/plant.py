@@ -206,7 +206,8 @@ class GeneralizedPlant:
         M = np.eye(self.nu) - Dk @ D22
         if np.linalg.cond(M) > cond_limit:
             raise VerificationError(
-                "the loop u = K y is not well posed: I - D_K D22 is singular; change the controller feedthrough"
+                "the loop u = K y is not well posed: I - D_K D22 is singular; "
+                "change the controller feedthrough"
             )
         R = np.linalg.solve(M, np.eye(self.nu))
         S = np.eye(self.ny) + D22 @ R @ Dk
@@ -323,6 +324,15 @@ def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.
         ``P`` is improper: relative degree ``d(P_id) - d(P_n) < 0``.
     InvalidParameterError
         NaN/inf coefficients, ``P_n = 0`` or an invalid tolerance.
+
+    Examples
+    --------
+    >>> from dostudy.models import hdd_models
+    >>> from dostudy.synthesis.plant import fictitious_plant
+    >>> m = hdd_models()
+    >>> P = fictitious_plant(m.P_id, m.P_n)  # P_id = P_n P_r, so P = P_r (eq. 26)
+    >>> P.nstates, round(float(abs(P(0))), 6)
+    (2, 1.0)
     """
     if not (0.0 < cancel_rtol < 0.1):
         raise InvalidParameterError(f"cancel_rtol must be in (0, 0.1), got {cancel_rtol!r}")
@@ -386,6 +396,16 @@ def generalized_plant(P, W1, W2) -> GeneralizedPlant:
     ------
     NotSISOError, ImproperModelError, InvalidParameterError
         A model is not SISO, improper, or contains NaN/inf.
+
+    Examples
+    --------
+    >>> from dostudy.models import hdd_models, table2_weights
+    >>> from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+    >>> m = hdd_models()
+    >>> W1, W2 = table2_weights()
+    >>> G = generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2)
+    >>> G.sys.nstates, G.sys.input_labels, G.sys.output_labels  # O(P) + O(W1) + O(W2) states
+    (6, ['w', 'u_Q'], ['z1', 'z2', 'y'])
     """
     Ap, Bp, Cp, Dp = _siso_mats(P, "P")
     A1, B1w, C1w, D1w = _siso_mats(W1, "W1")

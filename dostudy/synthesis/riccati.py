@@ -20,6 +20,9 @@ rank and ``D21`` of full row rank, so this module
   problem, evaluating each regularized controller on the original plant.
 
 ``slycot`` is optional: it is imported inside the functions that need it.
+
+This module is longer than 600 lines because the fork-guarded SLICOT call, its verification
+and the epsilon sweep of the reference form one route with one set of failure modes.
 """
 
 from __future__ import annotations

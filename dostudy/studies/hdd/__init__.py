@@ -10,7 +10,6 @@
 from . import claims
 from .analyses import (
     MarginsHz,
-    margins_hz,
     PESResult,
     accumulated_pes,
     band_covering,
@@ -21,6 +20,7 @@ from .analyses import (
     improvement_bands,
     interpretation_sweep,
     loop_metrics,
+    margins_hz,
     pes_comparison,
     response_hz,
     welch_psd,

@@ -46,7 +46,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class MarginsHz:
-    """The classical margins of an open loop in the study's unit (from :func:`dostudy.lti.margins.loop_margins`).
+    """The classical margins of an open loop in [Hz] (from :func:`dostudy.lti.margins.loop_margins`).
 
     Attributes
     ----------

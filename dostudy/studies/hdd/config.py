@@ -62,6 +62,19 @@ class StudyConfig:
         Grid of the improvement-band search ``(f_min [Hz], f_max [Hz], points)``.
     paper_S_band_hz, paper_T_band_hz : (float, float)
         The bands the paper reports for ``u_Pin/d`` and ``y/d`` [Hz] (Section 4).
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from dostudy.studies.hdd.config import CONFIG, StudyConfig
+    >>> CONFIG.fs_hz, CONFIG.alpha, round(CONFIG.tau_bounds[0], 1)  # tau_bounds in [rad/s]
+    (200000.0, 0.5, 6283.2)
+    >>> dataclasses.replace(CONFIG, seed=1).seed          # a variant is a new frozen config
+    1
+    >>> StudyConfig(alpha=2.0)
+    Traceback (most recent call last):
+        ...
+    dostudy.errors.InvalidParameterError: alpha must lie in [0, 1] (eq. 22), got 2.0
     """
 
     alpha: float = 0.5
@@ -107,7 +120,9 @@ class StudyConfig:
         try:
             f_lo, f_hi, n = self.band_grid_hz
         except (TypeError, ValueError) as exc:
-            raise InvalidParameterError(f"band_grid_hz must be (f_min, f_max, n), got {self.band_grid_hz!r}") from exc
+            raise InvalidParameterError(
+                f"band_grid_hz must be (f_min, f_max, n), got {self.band_grid_hz!r}"
+            ) from exc
         f_lo, f_hi = _pair("band_grid_hz", (f_lo, f_hi))
         set_("band_grid_hz", (f_lo, f_hi, check_int("band_grid_hz[2]", n)))
 

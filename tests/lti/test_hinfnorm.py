@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from dostudy.errors import InvalidParameterError, ModelError
-from dostudy.synthesis.hinfnorm import hinf_norm, hinf_norm_details, is_hurwitz, sigma_max, spectral_abscissa
+from dostudy.lti.hinfnorm import hinf_norm, hinf_norm_details, is_hurwitz, sigma_max, spectral_abscissa
 
 
 @pytest.mark.parametrize("a", [1e-3, 0.5, 3.0, 2e4])

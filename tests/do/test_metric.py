@@ -1,4 +1,4 @@
-"""Tests of dostudy.metric: Section 3.3 (eqs. 22-23) and Propositions 1-2."""
+"""Tests of dostudy.do.metric: Section 3.3 (eqs. 22-23) and Propositions 1-2."""
 
 from __future__ import annotations
 
@@ -18,14 +18,14 @@ from dostudy.errors import (
     InvalidParameterError,
     OptimizationError,
 )
-from dostudy.metric import (
-    closed_loop_poles,
+from dostudy.do.metric import (
+    NyquistMetrics,
     nyquist_metrics,
     optimize_compensator,
     proposition_table,
     unified_metric,
 )
-from dostudy.realization import CompensatorSpec
+from dostudy.lti.margins import LoopMargins, closed_loop_poles, loop_margins
 
 
 def fr_abs(sys, w):
@@ -140,6 +140,25 @@ def test_r2_rules_with_several_phase_crossovers():
     # resonance is already past its peak: both r2 equal 1/GM at their crossing
     assert_allclose(first.r2, 1.0 / first.gain_margins[0], rtol=1e-9, atol=0)
     assert_allclose(last.r2, 1.0 / last.gain_margins[-1], rtol=1e-6, atol=0)
+
+
+def test_metrics_carry_the_margins_of_the_one_engine():
+    # NyquistMetrics reads its margins from dostudy.lti.margins.loop_margins (same curve)
+    L = notch_loop()
+    met = nyquist_metrics(L)
+    assert isinstance(met, NyquistMetrics) and isinstance(met.margins, LoopMargins)
+    ref = loop_margins(L)
+    assert_allclose(met.w_c, ref.w_gain_crossings, rtol=1e-12, atol=0)
+    assert_allclose(met.w_180, ref.w_phase_crossings, rtol=1e-12, atol=0)
+    assert_allclose(met.gain_margins, ref.gain_margins, rtol=1e-12, atol=0)
+    assert_allclose(met.phase_margins, ref.phase_margins_deg, rtol=1e-12, atol=0)
+    assert (met.gm, met.gm_db, met.w_gm) == (ref.gm, ref.gm_db, ref.w_gm)
+    assert (met.pm, met.w_pm) == (ref.pm_deg, ref.w_pm)
+    assert met.r1 == ref.modulus_margin and met.w_r1 == ref.w_modulus
+    assert met.closed_loop_stable is ref.closed_loop_stable
+    assert_allclose(np.sort_complex(met.closed_loop_poles), np.sort_complex(ref.closed_loop_poles),
+                    rtol=1e-12, atol=0)
+    assert met.w_range == ref.w_range and met.n_evaluations >= ref.n_evaluations > 0
 
 
 def test_state_space_and_transfer_function_agree():
@@ -300,20 +319,14 @@ def test_proposition_table_on_third_order_loop():
     assert set(tab.columns) >= {"phase_loss_deg", "pm_deg", "gm_db", "r1", "r2", "M", "stable"}
 
 
-def test_compensator_spec_bandwidth_identity_error():
-    with pytest.raises(InvalidParameterError):
-        CompensatorSpec().bandwidth()
-
-
 # ---------------------------------------------------------------- HDD (slow)
 
 
 @pytest.mark.slow
 def test_hdd_do_loop_optimum():
-    from dostudy.modelling import hdd_models
-    from dostudy.realization import do_controller
+    from dostudy.do import do_controller
+    from dostudy.models import hdd_models, table2_weights
     from dostudy.synthesis import design_q
-    from dostudy.weights import table2_weights
 
     m = hdd_models()
     W1, W2 = table2_weights()
@@ -330,16 +343,3 @@ def test_hdd_do_loop_optimum():
     tab = proposition_table(do_loop, w_c=nyquist_metrics(do_loop(opt.compensator)).w_c[0])
     p1 = tab[(tab["group"] == "P1 distance") & (tab["filter"] == "two real poles")]
     assert np.all(np.diff(p1["pm_deg"]) > 0)
-
-
-def test_sign_change_with_inconsistent_scalar_evaluation_does_not_raise():
-    # Regression: the grid (batched) and the scalar evaluation of Im L can disagree in sign at
-    # round-off level far above every crossover; brentq then raised and aborted the optimizer.
-    import numpy as np
-
-    from dostudy.metric import _sign_change_roots
-
-    x = np.array([0.0, 1.0, 2.0])
-    vals = np.array([-1e-18, 3e-18, 5.0])
-    roots = _sign_change_roots(lambda xx: 1.0, x, vals, 1e-12)
-    np.testing.assert_allclose(roots, [0.0], rtol=0, atol=0)

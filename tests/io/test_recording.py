@@ -16,9 +16,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from dostudy import recording as R
+from dostudy.io import recording as R
 from dostudy.errors import InvalidParameterError, RecordingError
-from dostudy.modelling import hdd_models
+from dostudy.models import hdd_models
 
 FREQ = np.logspace(1, 5, 401)  # 10 Hz .. 100 kHz, 100 points per decade
 

@@ -12,18 +12,16 @@ from dostudy.errors import (
     InvalidParameterError,
     NotSISOError,
     NotStabilizableError,
+    VerificationError,
 )
-from dostudy.modelling import ModelType, hdd_models, random_plant
+from dostudy.models import ModelType, hdd_models, random_plant, table2_weights
 from dostudy.synthesis.plant import (
     GeneralizedPlant,
-    balance_realization,
     check_detectable,
     check_stabilizable,
     fictitious_plant,
     generalized_plant,
-    siso_realization,
 )
-from dostudy.weights import table2_weights
 
 W = np.geomspace(1e-2, 1e7, 300)
 
@@ -46,13 +44,6 @@ def test_hdd_fictitious_plant_is_P_r():
     # its poles are those of P_r (eq. 26)
     poles = np.sort_complex(np.linalg.eigvals(P.A))
     assert_allclose(poles, np.sort_complex(m.P_r.poles()), rtol=1e-9, atol=0)
-
-
-def test_realization_is_balanced_and_exact():
-    sys = control.tf([3.0, 0.0, 7e8], [1.0, 30.0, 4e6]) * control.tf([1.0], [1.0, 5.0])
-    r = siso_realization(sys)
-    assert r.nstates == 3
-    assert_same_frf(r, sys)
 
 
 @given(seed=st.integers(0, 2**31 - 1), mt=st.sampled_from(list(ModelType)), stable=st.booleans())
@@ -128,6 +119,30 @@ def test_generalized_plant_bad_input():
         generalized_plant(control.tf([1.0], [1.0, np.inf]), W1, W2)
 
 
+def test_lft_matches_python_control_and_closes_d22():
+    # the closed loop w -> z of eq. (12) with u = K y, for D22 = 0 (strictly proper P) and
+    # D22 = -1 (bi-proper P): python-control's lft (no D22 term when D22 = 0) and the formula
+    W1, W2 = table2_weights()
+    K = control.ss([[-50.0]], [[1.0]], [[40.0]], [[0.2]])
+    w = np.geomspace(1e-1, 1e5, 60)
+    for P in (control.tf([1e4], [1.0, 20.0, 1e4]), control.tf([2.0, 1.0], [1.0, 3.0])):
+        G = generalized_plant(P, W1, W2)
+        cl = G.lft(K)
+        assert_same_frf(cl, G.sys.lft(K, 1, 1), w=w, rtol=1e-8)
+        # channel w -> z1 is W1 (1 - Q) / (1 - Q + Q P) with u_Q = K y (Section 2.3)
+        q = np.array([complex(K(1j * wk)) for wk in w])
+        p = np.array([complex(P(1j * wk)) for wk in w])
+        w1 = np.array([complex(W1(1j * wk)) for wk in w])
+        z1 = np.array([complex(cl(1j * wk)[0, 0]) for wk in w])
+        assert_allclose(z1, w1 * (1 - q) / (1 - q + q * p), rtol=1e-8, atol=1e-12)
+    # u = K y with D_K D22 = 1 is not well posed
+    G = generalized_plant(control.tf([2.0, 1.0], [1.0, 3.0]), W1, W2)  # D22 = -1
+    with pytest.raises(VerificationError, match="not well posed"):
+        G.lft(control.ss([], [], [], [[-1.0]]))
+    with pytest.raises(InvalidParameterError, match="input"):
+        G.lft(control.rss(1, 2, 1))
+
+
 def test_partition_validation():
     sys = control.rss(3, 3, 2)
     G = GeneralizedPlant.from_ss(sys, nmeas=1, ncon=1)
@@ -150,13 +165,3 @@ def test_pbh_checks():
         check_detectable([[0.0, 1.0]], A)
     # an uncontrollable *stable* mode is fine
     check_stabilizable(np.diag([-1.0, -2.0]), [[0.0], [1.0]])
-
-
-def test_balance_keeps_transfer_function():
-    rng = np.random.default_rng(3)
-    A = np.diag([-1.0, -1e3, -1e5]) + np.triu(rng.normal(size=(3, 3)) * 1e3, 1)
-    B = np.array([[1e4], [1.0], [1e-3]])
-    C = np.array([[1e-4, 1.0, 1e5]])
-    Ab, Bb, Cb, t = balance_realization(A, B, C)
-    assert_same_frf(control.ss(Ab, Bb, Cb, 0), control.ss(A, B, C, 0))
-    assert_allclose(np.diag(t) @ Ab, A @ np.diag(t), rtol=1e-12, atol=1e-9)

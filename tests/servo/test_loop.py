@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 
 from dostudy import loops
 from dostudy.errors import InvalidParameterError, ModelError, NotSISOError
-from dostudy.modelling import hdd_models
+from dostudy.models import hdd_models
 
 
 @pytest.fixture(scope="module")

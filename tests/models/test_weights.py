@@ -1,4 +1,4 @@
-"""Tests of eq. (2) and Table 2 (dostudy.weights)."""
+"""Tests of eq. (2) and Table 2 (dostudy.models.weights)."""
 
 import math
 
@@ -9,8 +9,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from dostudy.errors import InvalidParameterError
-from dostudy.modelling import classify
-from dostudy.weights import sp_weight, table2_weights
+from dostudy.models import classify, sp_weight, table2_weights
 
 
 def mag_db(sys, f_hz):

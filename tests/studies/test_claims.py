@@ -3,7 +3,7 @@
 import pandas as pd
 import pytest
 
-from dostudy import claims
+from dostudy.studies.hdd import claims
 from dostudy.errors import InvalidParameterError
 
 REQUIRED = [

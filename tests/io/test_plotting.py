@@ -16,9 +16,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from dostudy import plotting as P
+from dostudy.io import plotting as P
 from dostudy.errors import InvalidParameterError
-from dostudy.modelling import hdd_models
+from dostudy.models import hdd_models
 
 FREQ = np.logspace(1, 5, 301)
 
@@ -164,7 +164,7 @@ def test_nyquist_with_limits_keeps_them_without_matplotlib_complaints(caplog):
     import control
     import numpy as np
 
-    from dostudy import plotting
+    from dostudy.io import plotting
 
     caplog.set_level(logging.WARNING)
     fig = plotting.nyquist_figure({"L": 5 * control.tf([1], [1, 1, 1])}, np.logspace(-2, 2, 200),

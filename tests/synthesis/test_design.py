@@ -14,11 +14,9 @@ from dostudy.errors import (
     NotStabilizableError,
     SynthesisError,
 )
-from dostudy.modelling import ModelType, hdd_models, random_plant
+from dostudy.lti.hinfnorm import hinf_norm
+from dostudy.models import ModelType, hdd_models, random_plant, sp_weight, table2_weights
 from dostudy.synthesis.design import closed_loop_maps, design_q, theorem1_check
-from dostudy.synthesis.hinfnorm import hinf_norm
-from dostudy.synthesis.lmi import closed_loop
-from dostudy.weights import sp_weight, table2_weights
 
 W = np.geomspace(1e1, 1e6, 60)
 
@@ -61,7 +59,7 @@ def test_closed_loop_maps_match_formulas_and_lft(hdd_design):
     assert_allclose(_frf(U, W), q * p / (1 - q + q * p), rtol=1e-7, atol=1e-10)
     # and the weighted maps of eq. (12) are W1 E and -W2 U
     W1, W2 = table2_weights()
-    cl = closed_loop(d.plant, d.Q)
+    cl = d.plant.lft(d.Q)
     z1 = np.array([cl(1j * wk)[0, 0] for wk in W])
     z2 = np.array([cl(1j * wk)[1, 0] for wk in W])
     assert_allclose(z1, _frf(W1, W) * _frf(E, W), rtol=1e-6, atol=1e-9)
@@ -137,7 +135,7 @@ def test_allpass_inverse_model_makes_theorem1_cover_the_realized_loop():
     # (eq. 16), so the Q-loop it really closes is P_r * B_us/B_bar, not P_r.
     import control
 
-    from dostudy.modelling import mirrored_model
+    from dostudy.models import mirrored_model
     from dostudy.synthesis import theorem1_check
 
     s = control.tf("s")

@@ -1,0 +1,54 @@
+"""Tests of dostudy.lti.convert: validated SISO transfer functions and state-space models."""
+
+import control
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from dostudy.errors import InvalidParameterError, ModelError, NotSISOError
+from dostudy.lti.convert import as_siso_tf, as_ss, relative_degree, ss_matrices, tf_coefficients
+
+
+def test_bad_models():
+    with pytest.raises(NotSISOError, match="SISO"):
+        as_siso_tf(control.ss(np.eye(2) * -1, np.eye(2), np.eye(2), np.zeros((2, 2))))
+    with pytest.raises(InvalidParameterError, match="NaN"):
+        as_siso_tf(control.tf([1.0, float("nan")], [1.0, 2.0]))
+    with pytest.raises(NotSISOError):
+        as_siso_tf("not a system")
+    with pytest.raises(ModelError, match="continuous-time"):
+        as_siso_tf(control.tf([1.0], [1.0, 0.5], 0.1))
+
+
+def test_relative_degree():
+    assert relative_degree(control.ss(-1.0, 1.0, 1.0, 0.0)) == 1
+    assert relative_degree(control.tf([1.0, 2.0], [1.0, 3.0])) == 0
+    assert relative_degree(control.tf([1.0, 0.0, 0.0], [1.0, 3.0])) == -1
+    with pytest.raises(InvalidParameterError, match="zero transfer function"):
+        relative_degree(control.tf([0.0], [1.0, 1.0]))
+
+
+def test_coefficients_keep_every_decade():
+    # the HDD polynomials span 14 decades: no relative threshold may trim a leading term
+    num, den = tf_coefficients(control.tf([1e-3, 2.7e14], [1.0, 1e-9, 2.7e14]))
+    assert_allclose(num, [1e-3, 2.7e14], rtol=0, atol=0)
+    assert_allclose(den, [1.0, 1e-9, 2.7e14], rtol=0, atol=0)
+    # a state-space model converts to the same transfer function (round-off terms dropped)
+    P = control.tf([3.0], [1.0, 2.0, 5.0])
+    num, den = tf_coefficients(as_siso_tf(control.ss(P)))
+    assert_allclose(num / den[0], [3.0], rtol=1e-12, atol=0)
+    assert_allclose(den / den[0], [1.0, 2.0, 5.0], rtol=1e-12, atol=0)
+
+
+def test_as_ss_and_matrices():
+    P = control.tf([1.0], [1.0, 1.0])
+    assert as_ss(P, siso=True).nstates == 1
+    with pytest.raises(NotSISOError):
+        as_ss(control.rss(2, 2, 1), siso=True)
+    with pytest.raises(ModelError, match="continuous-time"):
+        as_ss(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.1))
+    with pytest.raises(InvalidParameterError, match="NaN"):
+        as_ss(control.ss([[-1.0]], [[np.nan]], [[1.0]], [[0.0]]))
+    static = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[1.0, 2.0]])
+    A, B, C, D = ss_matrices(static)
+    assert A.shape == (0, 0) and B.shape == (0, 2) and C.shape == (1, 0) and D.shape == (1, 2)

@@ -1,0 +1,98 @@
+"""Tests of dostudy.servo.outer: the estimator-based state feedback of eq. (28)."""
+
+import math
+
+import control
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from dostudy.errors import InvalidParameterError, ModelError
+from dostudy.lti import LoopMargins, freqresp, loop_margins
+from dostudy.models import hdd_models
+from dostudy.servo import outer_loop, physical_realization
+
+
+def fhz(sys, f_hz):
+    """Frequency response at f [Hz]."""
+    return freqresp(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
+
+
+@pytest.fixture(scope="module")
+def hdd():
+    return hdd_models()
+
+
+@pytest.fixture(scope="module")
+def outer(hdd):
+    return outer_loop(hdd.P_n, hdd.P_id)
+
+
+def test_outer_loop_crossover_960_hz(outer, hdd):
+    assert abs(outer.crossover_hz - 960.0) <= 0.01 * 960.0
+    # independent check with python-control's margin (its wcp is the gain crossover [rad/s])
+    gm, pm, wcg, wcp = control.margin(hdd.P_id * control.tf(outer.C))
+    assert_allclose(wcp / (2 * math.pi), outer.crossover_hz, rtol=1e-5, atol=1e-6)
+    assert_allclose(pm, outer.pm_deg, rtol=1e-5, atol=1e-6)
+    assert_allclose(20 * math.log10(gm), outer.gm_db, rtol=1e-5, atol=1e-6)
+    assert_allclose(wcg / (2 * math.pi), outer.gm_hz, rtol=1e-5, atol=1e-6)
+
+
+def test_outer_loop_margins_are_those_of_the_margin_engine(outer, hdd):
+    # OuterLoop.margins is the LoopMargins of P_id C [rad/s]; the Hz properties read it
+    assert isinstance(outer.margins, LoopMargins)
+    ref = loop_margins(hdd.P_id * control.tf(outer.C))
+    assert_allclose(outer.margins.crossover_w, ref.crossover_w, rtol=1e-12, atol=0)
+    assert_allclose(outer.crossover_hz, outer.margins.crossover_w / (2 * math.pi), rtol=1e-15, atol=0)
+    assert_allclose(outer.gm_hz, outer.margins.w_gm / (2 * math.pi), rtol=1e-15, atol=0)
+    assert outer.gm_db == outer.margins.gm_db and outer.pm_deg == outer.margins.pm_deg
+    assert outer.margins.closed_loop_stable
+
+
+def test_outer_loop_margins_reasonable_and_stable(outer):
+    assert outer.gm_db > 6.0
+    assert 30.0 < outer.pm_deg < 70.0
+    assert np.all(outer.poles.real < 0)
+    assert outer.poles.size == 6  # P_id (4: P_n and P_r) + estimator-based controller (2)
+
+
+def test_outer_controller_is_eq28(outer):
+    # C = ss(A - B K - L C_n, L, K, 0) in the realization of eq. (27)
+    A, B, Cn = outer.plant.A, outer.plant.B, outer.plant.C
+    assert_allclose(outer.C.A, A - B @ outer.K - outer.L @ Cn, rtol=1e-12, atol=1e-9)
+    assert_allclose(outer.C.B, outer.L, rtol=1e-12, atol=0)
+    assert_allclose(outer.C.C, outer.K, rtol=1e-12, atol=0)
+    # regulator and estimator poles where the design put them
+    wr = 2 * math.pi * outer.regulator_wn_hz
+    reg = np.linalg.eigvals(A - B @ outer.K)
+    est = np.linalg.eigvals(A - outer.L @ Cn)
+    assert_allclose(np.sort(np.abs(reg)), [wr, wr], rtol=1e-8, atol=0)
+    assert_allclose(np.sort(np.abs(est)), [3 * wr, 3 * wr], rtol=1e-8, atol=0)
+    assert_allclose(-reg.real / np.abs(reg), [0.7, 0.7], rtol=1e-8, atol=1e-12)
+
+
+def test_physical_realization_matches_pn(hdd):
+    sys = physical_realization(hdd.P_n)
+    f = np.logspace(0, 5, 50)
+    assert_allclose(fhz(sys, f), fhz(hdd.P_n, f), rtol=1e-10, atol=0)
+    # states [y, dy/dt]: C = [1, 0]
+    assert_allclose(sys.C, [[1.0, 0.0]], rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("target", [500.0, 1500.0])
+def test_outer_loop_other_targets(hdd, target):
+    o = outer_loop(hdd.P_n, hdd.P_id, crossover_hz=target)
+    assert abs(o.crossover_hz - target) <= 1e-3 * target
+
+
+def test_outer_loop_bad_input(hdd):
+    with pytest.raises(InvalidParameterError, match="method"):
+        outer_loop(hdd.P_n, hdd.P_id, method="lqg")
+    with pytest.raises(InvalidParameterError, match="crossover_hz"):
+        outer_loop(hdd.P_n, hdd.P_id, crossover_hz=float("nan"))
+    with pytest.raises(InvalidParameterError, match="estimator_ratio"):
+        outer_loop(hdd.P_n, hdd.P_id, estimator_ratio=0.5)
+    with pytest.raises(InvalidParameterError, match="no regulator frequency"):
+        outer_loop(hdd.P_n, hdd.P_id, crossover_hz=1e7)
+    with pytest.raises(ModelError, match="strictly proper"):
+        physical_realization(control.tf([1, 1], [1, 2]))

@@ -1,0 +1,62 @@
+"""Tests of dostudy.synthesis.loop_shift: the one home of Q/(1 - Q) (eqs. 14, 21).
+
+(``shift_controller``/``unshift_controller`` against the LMI route are tested in test_lmi.py.)
+"""
+
+import control
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from dostudy.errors import IllPosedError
+from dostudy.synthesis.loop_shift import shift_controller, shifted_q, shifted_q_polynomials, unshift_controller
+
+
+def fr(sys, w):
+    """Frequency response of a SISO system at w [rad/s]."""
+    return np.asarray(sys(1j * np.asarray(w, dtype=float))).ravel()
+
+
+def binomial_q(tau: float, order: int = 3) -> control.TransferFunction:
+    """Stand-in Q filter ((order*tau s + 1)/(tau s + 1)^order), Q(0) = 1, strictly proper."""
+    den = np.array([1.0])
+    for _ in range(order):
+        den = np.polymul(den, [tau, 1.0])
+    return control.tf([order * tau, 1.0], den)
+
+
+def test_shifted_q_formula_and_ill_posed():
+    Q = binomial_q(0.01)
+    Qs = shifted_q(Q)
+    # from 1 rad/s: the double pole at s = 0 of Q/(1-Q) is realized as +-3.5e-6j (sqrt(eps)
+    # splitting), which perturbs the response by (3.5e-6/w)^2 relative
+    w = np.logspace(0, 4, 100)
+    s_ = 1j * w
+    tau = 0.01  # analytic: Q/(1-Q) = (3 tau s + 1) / (tau^2 s^2 (tau s + 3)) for the binomial Q
+    assert_allclose(fr(Qs, w), (3 * tau * s_ + 1) / (tau**2 * s_**2 * (tau * s_ + 3)), rtol=1e-10, atol=0)
+    assert Qs.nstates == 3
+    with pytest.raises(IllPosedError):
+        shifted_q(control.tf([1.0, 2.0], [1.0, 5.0]))  # Q(inf) = 1
+
+
+def test_shifted_q_state_space_route_and_polynomials():
+    # a state-space Q takes the loop shift with D22 = 1; same map as the polynomial route
+    Q = binomial_q(0.01)
+    w = np.logspace(0, 4, 100)
+    q = fr(Q, w)
+    assert_allclose(fr(shifted_q(control.ss(Q)), w), q / (1 - q), rtol=1e-8, atol=0)
+    assert_allclose(fr(shift_controller(control.ss(Q), np.ones((1, 1))), w), q / (1 - q), rtol=1e-8, atol=0)
+    # Q/(1 - Q) = N / (D - N): the subtraction keeps the exact double root at s = 0
+    num, den = shifted_q_polynomials([0.03, 1.0], np.polymul([0.01, 1.0], np.polymul([0.01, 1.0], [0.01, 1.0])))
+    assert_allclose(num, [0.03, 1.0], rtol=0, atol=0)
+    assert den[-1] == 0.0 and den[-2] == 0.0
+    with pytest.raises(IllPosedError):
+        shifted_q(control.ss([[-1.0]], [[1.0]], [[1.0]], [[1.0]]))
+
+
+def test_unshift_inverts_shift():
+    K = control.ss([[-3.0, 1.0], [0.0, -5.0]], [[1.0], [2.0]], [[1.0, 0.5]], [[0.3]])
+    D22 = np.array([[0.7]])
+    back = unshift_controller(shift_controller(K, D22), D22)
+    w = np.logspace(-2, 3, 50)
+    assert_allclose(fr(back, w), fr(K, w), rtol=1e-10, atol=0)
