@@ -9,10 +9,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from dostudy import loops, simulation
-from dostudy.studies.hdd import welch_psd
+from dostudy import simulation
+from dostudy.do import conventional_do
 from dostudy.errors import InvalidParameterError, ModelError
 from dostudy.models import hdd_models
+from dostudy.servo import outer_loop, servo_loop
+from dostudy.studies.hdd import CONFIG, welch_psd
 
 FS = 10_000.0
 
@@ -20,11 +22,11 @@ FS = 10_000.0
 @pytest.fixture(scope="module")
 def hdd_loops():
     m = hdd_models()
-    outer = loops.outer_loop(m.P_n, m.P_id)
-    do = loops.conventional_do(m.P_n, bandwidth_hz=1000.0)
+    outer = outer_loop(m.P_n, m.P_id)
+    do = conventional_do(m.P_n, bandwidth_hz=1000.0)
     return {
-        "none": loops.closed_loop(m.P_id, outer.C),
-        "conventional": loops.closed_loop(m.P_id, outer.C, do),
+        "none": servo_loop(m.P_id, outer.C),
+        "conventional": servo_loop(m.P_id, outer.C, do),
     }
 
 
@@ -64,7 +66,7 @@ def test_foh_ramp_analytic():
 def test_against_forced_response(hdd_loops, name):
     # python-control interpolates the input linearly: compare with hold="foh"
     cl = hdd_loops[name]
-    fs = simulation.DEFAULT_FS_HZ
+    fs = CONFIG.fs_hz  # the study's 200 kHz
     d = simulation.random_disturbance(5000, fs, seed=1)
     t = np.arange(d.size) / fs
     ours = simulation.simulate(cl.sys, d, fs, hold="foh", outputs=["y", "u_Pin"])
@@ -76,7 +78,7 @@ def test_against_forced_response(hdd_loops, name):
 
 def test_schur_matches_loop_on_hdd(hdd_loops):
     cl = hdd_loops["conventional"]
-    fs = simulation.DEFAULT_FS_HZ
+    fs = CONFIG.fs_hz  # the study's 200 kHz
     d = simulation.fig9_disturbance(np.arange(3000) / fs)
     a = simulation.simulate(cl.sys, d, fs, method="schur", outputs=["y"])["y"]
     b = simulation.simulate(cl.sys, d, fs, method="loop", outputs=["y"])["y"]
@@ -140,9 +142,9 @@ def test_shaped_noise_psd(kind):
 
 
 def test_seeded_noise_reproducible():
-    a = simulation.random_disturbance(100, seed=5)
-    b = simulation.random_disturbance(100, seed=5)
-    c = simulation.random_disturbance(100, seed=6)
+    a = simulation.random_disturbance(100, FS, seed=5)
+    b = simulation.random_disturbance(100, FS, seed=5)
+    c = simulation.random_disturbance(100, FS, seed=6)
     assert_allclose(a, b, rtol=0, atol=0)
     assert not np.allclose(a, c)
 
@@ -176,8 +178,10 @@ def test_bad_input():
     with pytest.raises(InvalidParameterError, match="'sos' starts from a zero"):
         simulation.simulate(G, np.ones(10), FS, hold="foh", method="sos")
     with pytest.raises(InvalidParameterError, match="disturbance kind"):
-        simulation.random_disturbance(10, kind="brown")
+        simulation.random_disturbance(10, FS, kind="brown", seed=0)
     with pytest.raises(InvalidParameterError, match="n must be"):
-        simulation.random_disturbance(1)
+        simulation.random_disturbance(1, FS, seed=0)
     with pytest.raises(InvalidParameterError, match="samples"):
-        simulation.time_vector(1e-9)
+        simulation.time_vector(1e-9, FS)
+    with pytest.raises(InvalidParameterError, match="fs_hz"):
+        simulation.random_disturbance(10, 0.0, seed=0)

@@ -103,8 +103,8 @@ def test_allpass_factor_has_unit_gain():
 
 
 def test_hdd_outer_loop_and_sensitivity_match_the_library():
-    from dostudy.servo import outer_loop
     from dostudy.models import hdd_models
+    from dostudy.servo import outer_loop
 
     m = hdd_models()
     C = outer_loop(m.P_n, m.P_id).C

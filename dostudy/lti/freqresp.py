@@ -1,10 +1,10 @@
 """The one frequency-response evaluator of dostudy, and the continuous phase.
 
 :class:`FrequencyEvaluator` evaluates a SISO model on the imaginary axis, ``L(j w)`` with
-``w`` in [rad/s]: a state-space model through its balanced Hessenberg form (one triangular-ish
-solve per frequency, accurate for defective ``A``), a transfer function in product (zero-pole)
-form.  :func:`freqresp` is the same for a single call.  Layers above convert [Hz] to [rad/s]
-with ``w = 2 pi f`` before calling it.
+``w`` in [rad/s]: a state-space model by one linear solve ``(j w I - A) x = B`` per frequency
+after a diagonal balance of ``A`` (no eigendecomposition: accurate for defective ``A``), a
+transfer function in product (zero-pole) form.  :func:`freqresp` is the same for a single
+call.  Layers above convert [Hz] to [rad/s] with ``w = 2 pi f`` before calling it.
 """
 
 from __future__ import annotations
@@ -58,8 +58,10 @@ class FrequencyEvaluator:
                 A = (1.0 / sc)[:, None] * A * sc[None, :]
                 B = (1.0 / sc)[:, None] * B
                 C = C * sc[None, :]
-                H, U = scipy.linalg.hessenberg(A, calc_q=True)
-                self.H, self.Bh, self.Ch = H, U.T @ B, C @ U
+                # solved as is: an orthogonal (Hessenberg) similarity would mix the states and
+                # cost up to 1e-4 relative accuracy where |L| is small (an interconnected servo
+                # loop at 100 kHz); the diagonal balance is exact and keeps the structure
+                self.H, self.Bh, self.Ch = A, B, C
                 self.poles = np.linalg.eigvals(A)
                 self.balanced = (A, B, C)
                 try:

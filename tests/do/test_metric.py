@@ -11,19 +11,19 @@ from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from dostudy.errors import (
-    IllPosedError,
-    ImaginaryAxisError,
-    ImproperModelError,
-    InvalidParameterError,
-    OptimizationError,
-)
 from dostudy.do.metric import (
     NyquistMetrics,
     nyquist_metrics,
     optimize_compensator,
     proposition_table,
     unified_metric,
+)
+from dostudy.errors import (
+    IllPosedError,
+    ImaginaryAxisError,
+    ImproperModelError,
+    InvalidParameterError,
+    OptimizationError,
 )
 from dostudy.lti.margins import LoopMargins, closed_loop_poles, loop_margins
 

@@ -218,7 +218,9 @@ def test_one_type_holds_both_wirings(seed, model_type, stable):
     comp = spec.frequency_response(w) if spec is not None else 1.0
     expected_cu = q / (1 - q) * comp * fr(inv.allpass, w)
     assert_allclose(fr(r.C_U, w), expected_cu, rtol=1e-6, atol=1e-9 * np.max(np.abs(expected_cu)))
-    assert_allclose(fr(column(r.block, 1), w), -expected_cu, rtol=1e-6, atol=1e-9 * np.max(np.abs(expected_cu)))
+    assert_allclose(
+        fr(column(r.block, 1), w), -expected_cu, rtol=1e-6, atol=1e-9 * np.max(np.abs(expected_cu))
+    )
     # C_U shares the states of the block
     assert r.C_U.nstates == r.block.nstates
     # the record: Table 3 texts, orders, the inverse and the compensator it was built from
@@ -286,3 +288,12 @@ def test_hdd_do_from_design_q(hdd_design):
     # the DO loop is internally stable (hidden modes: the stable poles of P_n)
     L = r.open_loop(m.P_id)
     assert np.all(closed_loop_poles(L).real < 0)
+    # the record of the design: gamma, and the loop-shifted Q/(1-Q) of the synthesis is used
+    assert r.design_value("gamma") == qd.gamma and r.design_value("missing", 1.5) == 1.5
+    assert any("taken from the design" in n for n in r.notes)
+    assert r.compensator_spec == spec and r.q_order == 6
+    # both wirings: the y column of the Figure-1 block is C_DO, the u_C column -Q/(1-Q) C_comp1
+    blk_y = fr(column(r.block, 0), w)
+    assert_allclose(blk_y, fr(r.C_DO, w), rtol=1e-6, atol=1e-9 * np.max(np.abs(blk_y)))
+    cu = q / (1 - q) * spec.frequency_response(w)
+    assert_allclose(fr(r.C_U, w), cu, rtol=1e-6, atol=1e-9 * np.max(np.abs(cu)))

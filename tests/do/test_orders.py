@@ -36,5 +36,6 @@ def test_model_order_is_the_mcmillan_degree():
     # a cancelling pole-zero pair does not count, in either form
     G = (s + 1) / ((s + 1) * (s + 2) * (s**2 + s + 4))
     assert model_order(G) == 3
-    assert model_order(control.ss(control.tf([1.0], [1.0, 2.0])) * control.ss(control.tf([1.0], [1.0, 3.0]))) == 2
+    series = control.ss(control.tf([1.0], [1.0, 2.0])) * control.ss(control.tf([1.0], [1.0, 3.0]))
+    assert model_order(series) == 2
     assert model_order(control.ss([], [], [], [[2.0]])) == 0

@@ -1,4 +1,4 @@
-"""Tests of dostudy.plotting: the figures draw exactly the data they are given.
+"""Tests of dostudy.io.plotting: the figures draw exactly the data they are given.
 
 Oracles: python-control's ``evalfr`` for the plotted frequency responses, the circle
 definitions of Section 3.3 (r1 about (-1, 0), r2 about (0, 0)), and the input arrays.
@@ -16,8 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from dostudy.io import plotting as P
 from dostudy.errors import InvalidParameterError
+from dostudy.io import plotting as P
 from dostudy.models import hdd_models
 
 FREQ = np.logspace(1, 5, 301)

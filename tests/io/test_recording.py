@@ -1,4 +1,4 @@
-"""Tests of dostudy.recording: writing Rerun recordings and reading them back.
+"""Tests of dostudy.io.recording: writing Rerun recordings and reading them back.
 
 Oracles: the library's own frequency responses (``H(j 2π f)`` evaluated by python-control),
 the analytic map f -> round(1000 log10 f) (10 Hz -> 1000, 1 kHz -> 3000), and exact
@@ -16,8 +16,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from dostudy.io import recording as R
 from dostudy.errors import InvalidParameterError, RecordingError
+from dostudy.io import recording as R
 from dostudy.models import hdd_models
 
 FREQ = np.logspace(1, 5, 401)  # 10 Hz .. 100 kHz, 100 points per decade
@@ -229,68 +229,3 @@ def test_read_recording_errors(tmp_path):
     junk.write_bytes(b"this is not a rerun file" * 10)
     with pytest.raises(RecordingError):
         R.read_recording(junk)
-
-
-# --- where recordings go --------------------------------------------------------------------
-
-
-def test_book_recordings_dir_search_and_override(tmp_path, monkeypatch):
-    monkeypatch.delenv(R.RECORDINGS_DIR_ENV, raising=False)
-    (tmp_path / "book").mkdir()
-    (tmp_path / "book" / "_config.yml").write_text("title: t\n")
-    nb_dir = tmp_path / "notebooks"
-    nb_dir.mkdir()
-    assert R.book_recordings_dir(nb_dir) == tmp_path / "book" / "recordings"
-    assert (tmp_path / "book" / "recordings").is_dir()
-    assert R.recording_path("01_x_bode.rrd", nb_dir) == tmp_path / "book" / "recordings" / "01_x_bode.rrd"
-    monkeypatch.setenv(R.RECORDINGS_DIR_ENV, str(tmp_path / "elsewhere"))
-    assert R.book_recordings_dir(nb_dir) == tmp_path / "elsewhere"
-
-
-def test_book_recordings_dir_not_found(tmp_path, monkeypatch):
-    monkeypatch.delenv(R.RECORDINGS_DIR_ENV, raising=False)
-    with pytest.raises(RecordingError, match="book/_config.yml"):
-        R.book_recordings_dir(tmp_path)
-
-
-@pytest.mark.parametrize("name", ["a/b.rrd", "x.txt", ".rrd", "a b.rrd", 3])
-def test_recording_path_rejects_bad_names(name):
-    with pytest.raises(InvalidParameterError):
-        R.recording_path(name)
-
-
-# --- the viewer's offline edits -----------------------------------------------------------
-
-_FAKE_INDEX = """<html><head>
-    <link rel="icon" href="favicon.ico" sizes="16x16 32x32 48x48" />
-    <link rel="apple-touch-icon" href="apple-touch-icon.png" />
-
-    <link rel="preconnect" href="https://fonts.googleapis.com" />
-    <link rel="preconnect" href="https://fonts.gstatic.com" crossorigin />
-    <link
-      href="https://fonts.googleapis.com/css2?family=Inter:wght@100;500&display=swap"
-      rel="stylesheet"
-    />
-</head><body><script>
-      delete WebAssembly.instantiateStreaming;
-</script><script>
-      if (window.location.hostname == "app.rerun.io") {
-        const script = document.createElement("script");
-        script.src = "https://example.invalid/script.js";
-        document.body.appendChild(script);
-      }
-      const options = { enable_history: true, };
-</script></body></html>"""
-
-
-def test_patch_viewer_index_makes_it_offline():
-    out = R.patch_viewer_index(_FAKE_INDEX)
-    assert "https://" not in out
-    assert "check_for_updates_on_startup: false" in out
-    assert "window.fetch = function" in out
-    assert 'href="favicon.ico"' in out
-
-
-def test_patch_viewer_index_fails_loudly_on_a_changed_bundle():
-    with pytest.raises(RecordingError, match="expected once"):
-        R.patch_viewer_index(_FAKE_INDEX.replace("enable_history: true,", ""))

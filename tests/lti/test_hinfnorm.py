@@ -1,4 +1,4 @@
-"""Tests of dostudy.synthesis.hinfnorm against analytic norms and dense frequency sweeps."""
+"""Tests of dostudy.lti.hinfnorm against analytic norms and dense frequency sweeps."""
 
 import math
 

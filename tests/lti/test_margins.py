@@ -114,7 +114,9 @@ def test_margin_engine_agrees_with_control_stability_margins(name):
     assert_allclose(m.w_gain_crossings, np.sort(wcs), rtol=1e-8, atol=0)
     assert_allclose(m.w_phase_crossings, np.sort(w180s), rtol=1e-8, atol=0)
     assert_allclose(m.gain_margins, np.asarray(gms)[np.argsort(w180s)], rtol=1e-7, atol=0)
-    assert_allclose(m.phase_margins_deg, np.asarray(pms)[np.argsort(wcs)], rtol=1e-7, atol=1e-7)
+    # phase margins are the angular distance of each crossing from -1, in [0, 180]:
+    # python-control's PM up to its sign (negative when a phase lead would reach -1)
+    assert_allclose(m.phase_margins_deg, np.abs(np.asarray(pms)[np.argsort(wcs)]), rtol=1e-7, atol=1e-7)
     # the headline numbers: gm closest to 0 dB, pm of smallest magnitude, their frequencies
     if math.isinf(gm):
         assert math.isinf(m.gm) and math.isnan(m.w_gm)
@@ -122,7 +124,7 @@ def test_margin_engine_agrees_with_control_stability_margins(name):
         assert_allclose(m.gm, gm, rtol=1e-7, atol=0)
         assert_allclose(m.gm_db, 20 * math.log10(gm), rtol=1e-7, atol=1e-9)
         assert_allclose(m.w_gm, wpc, rtol=1e-8, atol=0)
-    assert_allclose(m.pm_deg, pm, rtol=1e-7, atol=1e-7)
+    assert_allclose(m.pm_deg, abs(pm), rtol=1e-7, atol=1e-7)
     assert_allclose(m.w_pm, wgc, rtol=1e-8, atol=0)
     # the crossover: the lowest frequency where |L| falls through 1
     down = [w for w in np.sort(wcs) if abs(complex(L(1j * w * (1 + 1e-6)))) < 1.0]

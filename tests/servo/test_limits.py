@@ -1,6 +1,5 @@
 """Tests of dostudy.servo.limits: the stability limit of the conventional DO and the baseline rules."""
 
-import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -8,7 +7,13 @@ from hypothesis import strategies as st
 from dostudy.do import conventional_do
 from dostudy.errors import InvalidParameterError
 from dostudy.models import hdd_models
-from dostudy.servo import STRUCTURES, baseline_bandwidth, conventional_do_stability_limit, outer_loop, servo_loop
+from dostudy.servo import (
+    STRUCTURES,
+    baseline_bandwidth,
+    conventional_do_stability_limit,
+    outer_loop,
+    servo_loop,
+)
 
 
 @pytest.fixture(scope="module")

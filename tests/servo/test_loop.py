@@ -1,17 +1,23 @@
-"""Tests of dostudy.loops: outer loop (eq. 28), conventional DO, interconnection, stability limit."""
+"""Tests of dostudy.servo.loop: the servo interconnection of Figure 1 with a DO in either wiring."""
 
 import math
 
 import control
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from dostudy import loops
-from dostudy.errors import InvalidParameterError, ModelError, NotSISOError
-from dostudy.models import hdd_models
+from dostudy.do import CompensatorSpec, allpass_inverse, conventional_do, do_controller
+from dostudy.errors import InvalidParameterError, NotSISOError
+from dostudy.lti import freqresp
+from dostudy.models import ModelType, classify, hdd_models, sp_weight
+from dostudy.servo import STRUCTURES, ServoLoop, outer_loop, servo_loop
+from dostudy.synthesis import design_q
+
+
+def fhz(sys, f_hz):
+    """Frequency response at f [Hz]."""
+    return freqresp(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
 
 
 @pytest.fixture(scope="module")
@@ -21,210 +27,126 @@ def hdd():
 
 @pytest.fixture(scope="module")
 def outer(hdd):
-    return loops.outer_loop(hdd.P_n, hdd.P_id)
+    return outer_loop(hdd.P_n, hdd.P_id)
 
 
-# ---------------------------------------------------------------- outer loop
-def test_outer_loop_crossover_960_hz(outer, hdd):
-    assert abs(outer.crossover_hz - 960.0) <= 0.01 * 960.0
-    # independent check with python-control's margin (its wcp is the gain crossover [rad/s])
-    gm, pm, wcg, wcp = control.margin(hdd.P_id * control.tf(outer.C))
-    assert_allclose(wcp / (2 * math.pi), outer.crossover_hz, rtol=1e-5, atol=1e-6)
-    assert_allclose(pm, outer.pm_deg, rtol=1e-5, atol=1e-6)
-    assert_allclose(20 * math.log10(gm), outer.gm_db, rtol=1e-5, atol=1e-6)
-
-
-def test_outer_loop_margins_reasonable_and_stable(outer):
-    assert outer.gm_db > 6.0
-    assert 30.0 < outer.pm_deg < 70.0
-    assert np.all(outer.poles.real < 0)
-    assert outer.poles.size == 6  # P_id (4: P_n and P_r) + estimator-based controller (2)
-
-
-def test_outer_controller_is_eq28(outer):
-    # C = ss(A - B K - L C_n, L, K, 0) in the realization of eq. (27)
-    A, B, Cn = outer.plant.A, outer.plant.B, outer.plant.C
-    assert_allclose(outer.C.A, A - B @ outer.K - outer.L @ Cn, rtol=1e-12, atol=1e-9)
-    assert_allclose(outer.C.B, outer.L, rtol=1e-12, atol=0)
-    assert_allclose(outer.C.C, outer.K, rtol=1e-12, atol=0)
-    # regulator and estimator poles where the design put them
-    wr = 2 * math.pi * outer.regulator_wn_hz
-    reg = np.linalg.eigvals(A - B @ outer.K)
-    est = np.linalg.eigvals(A - outer.L @ Cn)
-    assert_allclose(np.sort(np.abs(reg)), [wr, wr], rtol=1e-8, atol=0)
-    assert_allclose(np.sort(np.abs(est)), [3 * wr, 3 * wr], rtol=1e-8, atol=0)
-    assert_allclose(-reg.real / np.abs(reg), [0.7, 0.7], rtol=1e-8, atol=1e-12)
-
-
-def test_physical_realization_matches_pn(hdd):
-    sys = loops.physical_realization(hdd.P_n)
-    f = np.logspace(0, 5, 50)
-    assert_allclose(loops.freqresp(sys, f), loops.freqresp(hdd.P_n, f), rtol=1e-10, atol=0)
-    # states [y, dy/dt]: C = [1, 0]
-    assert_allclose(sys.C, [[1.0, 0.0]], rtol=0, atol=0)
-
-
-@pytest.mark.parametrize("target", [500.0, 1500.0])
-def test_outer_loop_other_targets(hdd, target):
-    o = loops.outer_loop(hdd.P_n, hdd.P_id, crossover_hz=target)
-    assert abs(o.crossover_hz - target) <= 1e-3 * target
-
-
-def test_outer_loop_bad_input(hdd):
-    with pytest.raises(InvalidParameterError, match="method"):
-        loops.outer_loop(hdd.P_n, hdd.P_id, method="lqg")
-    with pytest.raises(InvalidParameterError, match="crossover_hz"):
-        loops.outer_loop(hdd.P_n, hdd.P_id, crossover_hz=float("nan"))
-    with pytest.raises(InvalidParameterError, match="estimator_ratio"):
-        loops.outer_loop(hdd.P_n, hdd.P_id, estimator_ratio=0.5)
-    with pytest.raises(InvalidParameterError, match="no regulator frequency"):
-        loops.outer_loop(hdd.P_n, hdd.P_id, crossover_hz=1e7)
-    with pytest.raises(ModelError, match="strictly proper"):
-        loops.physical_realization(control.tf([1, 1], [1, 2]))
-
-
-# ---------------------------------------------------------------- margins
-def test_margins_analytic_integrator():
-    # L = k/s: crossover at k/(2 pi) Hz, PM = 90 deg, no phase crossover
-    k = 2 * math.pi * 100.0
-    m = loops.stability_margins(control.tf([k], [1, 0]))
-    assert_allclose(m.crossover_hz, 100.0, rtol=1e-9, atol=0)
-    assert_allclose(m.pm_deg, 90.0, rtol=1e-9, atol=1e-9)
-    assert m.gm_db == math.inf
-
-
-def test_margins_analytic_triple_pole():
-    # L = k/(s+1)^3: phase -180 at w = sqrt(3), |L| = k/8 there -> GM = 8/k
-    k = 4.0
-    m = loops.stability_margins(control.tf([k], [1, 3, 3, 1]), f_min_hz=1e-3, f_max_hz=10)
-    assert_allclose(m.gm_hz * 2 * math.pi, math.sqrt(3), rtol=1e-8, atol=0)
-    assert_allclose(m.gm_db, 20 * math.log10(8 / k), rtol=1e-8, atol=1e-9)
-
-
-# ---------------------------------------------------------------- conventional DO
-@pytest.mark.parametrize("family", ["butterworth", "binomial"])
-def test_lowpass_q_unit_dc_and_bandwidth(family):
-    Q = loops.lowpass_q(1000.0, 3, family=family)
-    assert_allclose(loops.freqresp(Q, np.array([0.0])), [1.0], rtol=1e-12, atol=1e-12)
-    mag = abs(loops.freqresp(Q, np.array([1000.0]))[0])
-    expected = 1 / math.sqrt(2) if family == "butterworth" else 2 ** (-1.5)
-    assert_allclose(mag, expected, rtol=1e-9, atol=0)
-
-
-def test_conventional_do_equals_formula(hdd):
-    do = loops.conventional_do(hdd.P_n, bandwidth_hz=800.0)
-    Q = do.Q
-    f = np.logspace(0, 5, 60)
-    q = loops.freqresp(Q, f)
-    pn = loops.freqresp(hdd.P_n, f)
-    expected = q / (1 - q) / pn  # eq. (14)
-    assert_allclose(loops.freqresp(do.C_DO, f), expected, rtol=1e-8, atol=0)
-    Cu = control.ss(do.block.A, do.block.B[:, 1:], do.block.C, do.block.D[:, 1:])
-    assert_allclose(loops.freqresp(Cu, f), -q / (1 - q), rtol=1e-8, atol=0)
-    assert do.q_order == 2 and do.order == 2  # Q of the relative degree of P_n
-
-
-def test_conventional_do_bad_input(hdd):
-    with pytest.raises(ModelError, match="improper"):
-        loops.conventional_do(hdd.P_n, bandwidth_hz=100.0, order=1)
-    with pytest.raises(InvalidParameterError, match="bandwidth_hz"):
-        loops.conventional_do(hdd.P_n, bandwidth_hz=-1.0)
-    with pytest.raises(ModelError, match="non-minimum phase"):
-        loops.conventional_do(control.tf([-1, 1], [1, 2, 1]), bandwidth_hz=10.0)
-    with pytest.raises(InvalidParameterError, match="family"):
-        loops.lowpass_q(10.0, 2, family="chebyshev")
-    with pytest.raises(InvalidParameterError, match="damping"):
-        loops.lowpass_q(10.0, 3, damping=0.5)
-
-
-def test_baseline_bandwidth_rules():
-    assert loops.baseline_bandwidth() == 1000.0
-    assert loops.baseline_bandwidth("outer_crossover", outer_crossover_hz=960.0) == 960.0
-    assert loops.baseline_bandwidth("half_stability_limit", stability_limit_hz=2000.0) == 1000.0
-    with pytest.raises(InvalidParameterError, match="needs stability_limit_hz"):
-        loops.baseline_bandwidth("half_stability_limit")
-    with pytest.raises(InvalidParameterError, match="unknown baseline rule"):
-        loops.baseline_bandwidth("guess")
-
-
-# ---------------------------------------------------------------- interconnection
 def test_closed_loop_no_do_matches_feedback(hdd, outer):
-    cl = loops.closed_loop(hdd.P_id, outer.C)
-    assert cl.stable
+    cl = servo_loop(hdd.P_id, outer.C)
+    assert isinstance(cl, ServoLoop) and cl.stable and cl.L_do is None
     f = np.logspace(0, 5, 80)
-    L = loops.freqresp(hdd.P_id, f) * loops.freqresp(outer.C, f)
-    assert_allclose(loops.freqresp(cl.transfer("u_Pin"), f), 1 / (1 + L), rtol=1e-8, atol=1e-12)
-    assert_allclose(
-        loops.freqresp(cl.transfer("y"), f), loops.freqresp(hdd.P_id, f) / (1 + L), rtol=1e-8, atol=1e-16
-    )
+    L = fhz(hdd.P_id, f) * fhz(outer.C, f)
+    assert_allclose(fhz(cl.transfer("u_Pin"), f), 1 / (1 + L), rtol=1e-8, atol=1e-12)
+    assert_allclose(fhz(cl.transfer("y"), f), fhz(hdd.P_id, f) / (1 + L), rtol=1e-8, atol=1e-16)
     assert_allclose(np.sort_complex(cl.poles), np.sort_complex(outer.poles), rtol=1e-8, atol=1e-6)
+    assert_allclose(fhz(cl.L_outer, f), L, rtol=1e-8, atol=0)
+    assert_allclose(fhz(cl.transfer("d_hat"), f), 0.0, rtol=0, atol=0)
 
 
-@pytest.mark.parametrize("structure", loops.STRUCTURES)
+@pytest.mark.parametrize("structure", STRUCTURES)
 def test_closed_loop_with_conventional_do(hdd, outer, structure):
-    do = loops.conventional_do(hdd.P_n, bandwidth_hz=1000.0)
-    cl = loops.closed_loop(hdd.P_id, outer.C, do, structure=structure)
-    assert cl.stable
+    do = conventional_do(hdd.P_n, bandwidth_hz=1000.0)
+    cl = servo_loop(hdd.P_id, outer.C, do, structure=structure)
+    assert cl.stable and cl.structure == structure
     assert cl.poles.size == 4 + 2 + do.order  # every state of the interconnection
     f = np.logspace(0, 5, 80)
-    p = loops.freqresp(hdd.P_id, f)
-    c = loops.freqresp(outer.C, f)
-    q = loops.freqresp(do.Q, f)
-    pn = loops.freqresp(hdd.P_n, f)
+    p = fhz(hdd.P_id, f)
+    c = fhz(outer.C, f)
+    q = fhz(do.Q, f)
+    pn = fhz(hdd.P_n, f)
     if structure == "parallel":
         ctot = c + q / (1 - q) / pn
     else:
         ctot = (1 + q / (1 - q)) * c + q / (1 - q) / pn
-    assert_allclose(loops.freqresp(cl.L_total, f), p * ctot, rtol=1e-7, atol=0)
-    assert_allclose(loops.freqresp(cl.transfer("u_Pin"), f), 1 / (1 + p * ctot), rtol=1e-7, atol=1e-12)
+    assert_allclose(fhz(cl.L_total, f), p * ctot, rtol=1e-7, atol=0)
+    assert_allclose(fhz(cl.L_do, f), p * q / (1 - q) / pn, rtol=1e-7, atol=0)
+    assert_allclose(fhz(cl.transfer("u_Pin"), f), 1 / (1 + p * ctot), rtol=1e-7, atol=1e-12)
     # y = P_id u_Pin always: y/d and u_Pin/d have the same ratio between designs
     assert_allclose(
-        loops.freqresp(cl.transfer("y"), f),
-        p * loops.freqresp(cl.transfer("u_Pin"), f),
+        fhz(cl.transfer("y"), f),
+        p * fhz(cl.transfer("u_Pin"), f),
         rtol=1e-7,
         atol=1e-16,
     )
 
 
 def test_closed_loop_detects_instability(hdd, outer):
-    do = loops.conventional_do(hdd.P_n, bandwidth_hz=5000.0)
-    cl = loops.closed_loop(hdd.P_id, outer.C, do)
+    do = conventional_do(hdd.P_n, bandwidth_hz=5000.0)
+    cl = servo_loop(hdd.P_id, outer.C, do)
     assert not cl.stable
     assert cl.spectral_abscissa > 0
 
 
 def test_closed_loop_bad_input(hdd, outer):
     with pytest.raises(InvalidParameterError, match="structure"):
-        loops.closed_loop(hdd.P_id, outer.C, structure="series")
+        servo_loop(hdd.P_id, outer.C, structure="series")
     with pytest.raises(NotSISOError):
-        loops.closed_loop(control.ss(np.eye(2) * -1, np.eye(2), np.eye(2), np.zeros((2, 2))), outer.C)
-    cl = loops.closed_loop(hdd.P_id, outer.C)
+        servo_loop(control.ss(np.eye(2) * -1, np.eye(2), np.eye(2), np.zeros((2, 2))), outer.C)
+    cl = servo_loop(hdd.P_id, outer.C)
     with pytest.raises(InvalidParameterError, match="unknown output"):
         cl.transfer("z")
 
 
-# ---------------------------------------------------------------- stability limit
-@pytest.mark.parametrize("structure", loops.STRUCTURES)
-def test_stability_limit_bracketed(hdd, outer, structure):
-    lim = loops.conventional_do_stability_limit(hdd.P_n, hdd.P_id, outer.C, structure=structure, rtol=1e-3)
-    assert lim.stable_hz < lim.limit_hz < lim.unstable_hz
-    assert lim.unstable_hz / lim.stable_hz - 1 <= 1e-3
-    for bw, stable in ((lim.stable_hz, True), (lim.unstable_hz, False)):
-        do = loops.conventional_do(hdd.P_n, bandwidth_hz=bw)
-        assert loops.closed_loop(hdd.P_id, outer.C, do, structure=structure).stable is stable
-    # the limit lies between the outer crossover and the resonance (5.93 kHz)
-    assert 960.0 < lim.limit_hz < 5930.0
+# ---------------------------------------------------------------- Figure-1 wiring, non-minimum phase
+#
+# P_n = 3 (4 - s) / ((s + 1)(s + 6)) has the RHP zero s = 4 (B_us = s - 4, B_bar = -(s + 4),
+# all-pass a = B_us/B_bar, a(0) = 1).  With d_hat = C_DO y - C_U u_C, C_DO = S inverse,
+# C_U = S a, S = Q/(1-Q) F, and the nominal plant y = P_n (u_C - d_hat + d):
+#
+#     inverse y - a u_C = a (u_C - d_hat + d) - a u_C = a (d - d_hat)         (inverse P_n = a)
+#     d_hat = S a (d - d_hat)   =>   d_hat / d = a Q F / (1 - Q + Q F a)
+#
+# i.e. the all-pass times the Q-loop map Q F / (1 - Q + Q P_eff) with P_eff = F a (the
+# realized fictitious plant): independent of the outer controller C, and stable iff the
+# Q-loop is.  The plant then sees u_C + (d - d_hat), so y/d = P_n (1 - d_hat/d) / (1 + P_n C).
 
 
-def test_stability_limit_bad_range(hdd, outer):
-    with pytest.raises(InvalidParameterError, match="stays stable"):
-        loops.conventional_do_stability_limit(hdd.P_n, hdd.P_id, outer.C, f_lo_hz=1.0, f_hi_hz=100.0)
-    with pytest.raises(InvalidParameterError, match="already unstable"):
-        loops.conventional_do_stability_limit(hdd.P_n, hdd.P_id, outer.C, f_lo_hz=1e4, f_hi_hz=1e5)
+@pytest.fixture(scope="module")
+def nmp_case():
+    s = control.tf("s")
+    P_n = 3 * (4 - s) / ((s + 1) * (s + 6))
+    wr = 2 * math.pi * 50.0
+    P_id = P_n * wr**2 / (s**2 + 2 * 0.05 * wr * s + wr**2)
+    W1 = sp_weight(0.0, -20.0, 0.05, 1)  # disturbance rejection below about 0.05 Hz
+    W2 = sp_weight(-20.0, 0.0, 5.0, 1)
+    qd = design_q(P_id, P_n, W1, W2, inverse_model="allpass")
+    spec = CompensatorSpec(real_poles=(2 * math.pi * 20.0,))
+    do = do_controller(qd, P_n, compensator=spec)
+    C = control.tf([0.3], [1.0])  # a static outer controller that stabilizes P_n and P_id
+    return P_n, P_id, qd, spec, do, C
 
 
-@given(bw=st.floats(min_value=50.0, max_value=2000.0))
-def test_conventional_do_stable_below_limit_property(hdd, outer, bw):
-    # below the measured limit (about 2.55 kHz) every bandwidth tried is stable
-    do = loops.conventional_do(hdd.P_n, bandwidth_hz=bw)
-    assert loops.closed_loop(hdd.P_id, outer.C, do).stable
+def test_figure1_wiring_with_a_non_minimum_phase_model_builds(nmp_case):
+    P_n, P_id, qd, spec, do, C = nmp_case
+    assert do.model_type is ModelType.NMP_STRICTLY_PROPER and classify(P_n).relative_degree == 1
+    assert qd.theorem1.stable
+    for plant in (P_id, P_n):
+        cl = servo_loop(plant, C, do, structure="conventional")
+        assert cl.structure == "conventional" and cl.stable
+        assert cl.poles.size == classify(plant).order + 0 + do.block.nstates  # C is static
+        # total controller of the Figure-1 wiring: u = -((1 + C_U) C + C_DO) y
+        f = np.logspace(-2, 2, 100)
+        c = fhz(C, f)
+        ctot = (1 + fhz(do.C_U, f)) * c + fhz(do.C_DO, f)
+        assert_allclose(fhz(cl.L_total, f), fhz(plant, f) * ctot, rtol=1e-6, atol=0)
+
+
+def test_figure1_wiring_estimate_on_the_nominal_plant(nmp_case):
+    P_n, _, qd, spec, do, C = nmp_case
+    inv = allpass_inverse(P_n)
+    f = np.logspace(-3, 2, 200)
+    w = 2 * math.pi * f
+    q = fhz(qd.Q, f)
+    F = spec.frequency_response(w)
+    a = fhz(inv.allpass, f)
+    assert_allclose(np.abs(a), 1.0, rtol=1e-12, atol=0)
+    # the C_U channel: Q/(1-Q) F B_us/B_bar
+    assert_allclose(fhz(do.C_U, f), q / (1 - q) * F * a, rtol=1e-6, atol=0)
+    expected = a * q * F / (1 - q + q * F * a)
+    for gain in (0.3, 0.05):
+        cl = servo_loop(P_n, control.tf([gain], [1.0]), do, structure="conventional")
+        assert cl.stable
+        assert_allclose(fhz(cl.transfer("d_hat"), f), expected, rtol=1e-6, atol=1e-10)
+        # the rest of the loop is the outer loop around P_n alone: y/d = P_n (1 - d_hat/d) / (1 + P_n C)
+        pn = fhz(P_n, f)
+        assert_allclose(fhz(cl.transfer("y"), f), pn * (1 - expected) / (1 + gain * pn), rtol=1e-6,
+                        atol=1e-10)

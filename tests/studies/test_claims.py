@@ -1,10 +1,10 @@
-"""Tests of dostudy.claims: the claims table."""
+"""Tests of dostudy.studies.hdd.claims: the claims table."""
 
 import pandas as pd
 import pytest
 
-from dostudy.studies.hdd import claims
 from dostudy.errors import InvalidParameterError
+from dostudy.studies.hdd import claims
 
 REQUIRED = [
     "|W1^-1| at 10 Hz",

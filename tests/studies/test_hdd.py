@@ -1,5 +1,6 @@
-"""Tests of dostudy.analysis: bands, PES accumulation, interpretations, the three-design study."""
+"""Tests of dostudy.studies.hdd: config, bands, PES accumulation, interpretations, the three-design study."""
 
+import dataclasses
 import math
 
 import control
@@ -7,8 +8,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from dostudy import analysis, loops
 from dostudy.errors import InvalidParameterError
+from dostudy.lti import loop_margins
+from dostudy.studies import hdd
+from dostudy.studies.hdd import CONFIG, StudyConfig
 
 
 # ---------------------------------------------------------------- bands
@@ -18,8 +21,8 @@ def test_improvement_band_analytic():
     a = 2 * math.pi * 100.0
     ref = control.tf([a], [1, a])  # low-pass
     new = control.tf([1, 0], [1, a])  # high-pass: |new| < |ref| for w < a
-    f = analysis.frequency_grid(1.0, 1e4, 500)
-    bands = analysis.improvement_bands(ref, new, f)
+    f = hdd.frequency_grid(1.0, 1e4, 500)
+    bands = hdd.improvement_bands(ref, new, f)
     assert len(bands) == 1
     assert_allclose(bands[0], (1.0, 100.0), rtol=1e-8, atol=0)
 
@@ -28,62 +31,75 @@ def test_improvement_band_threshold():
     a = 2 * math.pi * 100.0
     ref = control.tf([a], [1, a])
     new = control.tf([1, 0], [1, a])
-    f = analysis.frequency_grid(1.0, 1e4, 500)
+    f = hdd.frequency_grid(1.0, 1e4, 500)
     # require 20 dB: |w/a| < 0.1 -> f < 10 Hz
-    (band,) = analysis.improvement_bands(ref, new, f, threshold_db=20.0)
+    (band,) = hdd.improvement_bands(ref, new, f, threshold_db=20.0)
     assert_allclose(band, (1.0, 10.0), rtol=1e-6, atol=0)
 
 
 def test_improvement_bands_none_and_bad_grid():
     s = control.tf([1], [1, 1])
-    assert analysis.improvement_bands(s, 2 * s, analysis.frequency_grid(1, 10, 20)) == []
+    assert hdd.improvement_bands(s, 2 * s, hdd.frequency_grid(1, 10, 20)) == []
     with pytest.raises(InvalidParameterError, match="increasing"):
-        analysis.improvement_bands(s, s, np.array([3.0, 2.0, 1.0]))
+        hdd.improvement_bands(s, s, np.array([3.0, 2.0, 1.0]))
 
 
 def test_band_covering():
     bands = [(1.0, 20.0), (300.0, 2000.0), (5000.0, 9000.0)]
-    assert analysis.band_covering(bands, 500.0, 3000.0) == (300.0, 2000.0)
-    assert analysis.band_covering([(1.0, 2.0)], 500.0, 3000.0) is None
+    assert hdd.band_covering(bands, 500.0, 3000.0) == (300.0, 2000.0)
+    assert hdd.band_covering([(1.0, 2.0)], 500.0, 3000.0) is None
 
 
 # ---------------------------------------------------------------- PES
 def test_accumulated_pes_variance_and_rms():
     f = np.linspace(0, 100, 1001)
     psd = np.full(f.size, 2.0)
-    var = analysis.accumulated_pes(f, psd, accumulation="variance")
-    rms = analysis.accumulated_pes(f, psd, accumulation="rms")
+    var = hdd.accumulated_pes(f, psd, accumulation="variance")
+    rms = hdd.accumulated_pes(f, psd, accumulation="rms")
     assert_allclose(var[-1], 200.0, rtol=1e-12, atol=0)
     assert_allclose(rms, np.sqrt(var), rtol=1e-12, atol=0)
     assert np.all(np.diff(var) >= 0)
     with pytest.raises(InvalidParameterError, match="accumulation"):
-        analysis.accumulated_pes(f, psd, accumulation="sum")
+        hdd.accumulated_pes(f, psd, accumulation="sum")
 
 
 def test_welch_psd_parseval():
     rng = np.random.default_rng(0)
     x = rng.standard_normal(2**16)
-    f, p = analysis.welch_psd(x, 1000.0, nperseg=2**10)
+    f, p = hdd.welch_psd(x, 1000.0, nperseg=2**10)
     assert_allclose(np.trapezoid(p, f), np.var(x), rtol=0.03, atol=0)
+
+
+# ---------------------------------------------------------------- config
+def test_config_values_and_units():
+    assert CONFIG.alpha == 0.5 and CONFIG.fs_hz == 200000.0 and CONFIG.seed == 20200914
+    two_pi_f = tuple(2 * math.pi * f for f in CONFIG.tau_bounds_hz)
+    assert_allclose(CONFIG.tau_bounds, two_pi_f, rtol=1e-15, atol=0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        CONFIG.alpha = 0.7  # type: ignore[misc]
+    for bad in (dict(alpha=1.5), dict(tau_bounds_hz=(2e5, 1e3)), dict(seed=-1), dict(fs_hz=0.0),
+                dict(estimator_ratio=0.5), dict(optimizer_n_tau=1.5)):
+        with pytest.raises(InvalidParameterError):
+            StudyConfig(**bad)
 
 
 # ---------------------------------------------------------------- interpretations
 def test_interpretation_defaults_and_errors():
-    it = analysis.Interpretation.of()
-    for name, opts in analysis.INTERPRETATION_OPTIONS.items():
+    it = hdd.Interpretation.of()
+    for name, opts in hdd.INTERPRETATION_OPTIONS.items():
         assert getattr(it, name) == opts[0]
     with pytest.raises(InvalidParameterError, match="unknown interpretation option"):
-        analysis.Interpretation.of(colour="red")
+        hdd.Interpretation.of(colour="red")
     with pytest.raises(InvalidParameterError, match="reference"):
-        analysis.Interpretation.of(reference="paper")
+        hdd.Interpretation.of(reference="paper")
     with pytest.raises(InvalidParameterError, match="unknown option"):
-        analysis.interpretation_sweep({"colour": ("red",)})
+        hdd.interpretation_sweep({"colour": ("red",)})
 
 
 # ---------------------------------------------------------------- the study (default interpretation)
 @pytest.fixture(scope="module")
 def study():
-    return analysis.build_study()
+    return hdd.build_study()
 
 
 def test_default_study_all_loops_internally_stable(study):
@@ -96,28 +112,63 @@ def test_default_study_all_loops_internally_stable(study):
 
 def test_default_study_orders_and_crossover(study):
     assert study.proposed.q_order == 6
-    assert study.realization.order == 8
+    assert study.proposed.order == 8
     assert abs(study.outer.crossover_hz - 960.0) <= 9.6
 
 
-def test_proposed_block_matches_realization(study):
-    # the two-input block's y column equals the realization module's C_DO (eq. 21)
-    blk = study.proposed.block
+def test_proposed_do_is_one_type_with_both_wirings(study):
+    # the one DisturbanceObserver: the y column of its Figure-1 block [y, u_C] -> d_hat is its
+    # C_DO (eq. 21), and its u_C column is -C_U = -Q/(1-Q) C_comp1 (P_n minimum phase)
+    do = study.proposed
+    blk = do.block
     col = control.ss(blk.A, blk.B[:, :1], blk.C, blk.D[:, :1])
     f = np.logspace(0, 5, 50)
-    ref = loops.freqresp(study.realization.C_DO, f)
-    assert_allclose(loops.freqresp(col, f), ref, rtol=1e-6, atol=1e-9 * np.max(np.abs(ref)))
+    ref = hdd.response_hz(do.C_DO, f)
+    assert_allclose(hdd.response_hz(col, f), ref, rtol=1e-6, atol=1e-9 * np.max(np.abs(ref)))
+    q = hdd.response_hz(study.q_design.Q, f)
+    cu = q / (1 - q) * study.compensator.spec.frequency_response(2 * math.pi * f)
+    assert_allclose(hdd.response_hz(do.C_U, f), cu, rtol=1e-6, atol=1e-9 * np.max(np.abs(cu)))
+    assert do.design_value("gamma") == study.q_design.gamma
+    assert_allclose(hdd.response_hz(do.parts.compensator, f),
+                    study.compensator.spec.frequency_response(2 * math.pi * f), rtol=1e-9, atol=0)
+
+
+def test_study_numbers_come_from_the_config(study):
+    assert study.interpretation == hdd.Interpretation()
+    assert abs(study.outer.crossover_hz - CONFIG.outer_crossover_hz) <= 0.01 * CONFIG.outer_crossover_hz
+    assert study.baseline_bandwidth_hz == CONFIG.w1_cutoff_hz
+    assert study.conventional.design_value("bandwidth_hz") == CONFIG.w1_cutoff_hz
+    (tau, zeta), = study.compensator.spec.complex_poles
+    lo, hi = CONFIG.tau_bounds
+    assert lo <= tau <= hi and CONFIG.zeta_bounds[0] <= zeta <= CONFIG.zeta_bounds[1]
+    assert study.compensator.alpha == CONFIG.alpha
+
+
+def test_margins_hz_is_the_margin_engine_in_hz(study):
+    L = study.loops["none"].L_outer
+    m, ref = hdd.margins_hz(L), loop_margins(L)
+    two_pi = 2 * math.pi
+    assert_allclose(m.crossover_hz, ref.crossover_w / two_pi, rtol=1e-15, atol=0)
+    assert_allclose((m.gm_hz, m.pm_hz), (ref.w_gm / two_pi, ref.w_pm / two_pi), rtol=1e-15, atol=0)
+    assert (m.gm_db, m.pm_deg) == (ref.gm_db, ref.pm_deg)
+    assert_allclose(m.crossover_hz, study.outer.crossover_hz, rtol=1e-9, atol=0)
+    # response_hz is freqresp at w = 2 pi f
+    f = np.array([10.0, 1e3])
+    s = 2j * math.pi * f
+    P = study.models.P_n
+    expected = np.array([complex(P(sk)) for sk in s])
+    assert_allclose(hdd.response_hz(P, f), expected, rtol=1e-12, atol=0)
 
 
 def test_frequency_responses_and_metrics(study):
-    df = analysis.frequency_responses(study, analysis.frequency_grid(10, 1e4, 50))
+    df = hdd.frequency_responses(study, hdd.frequency_grid(10, 1e4, 50))
     assert not df.isna().any().any()
     # y = P_id u_Pin: the dB difference T - S is the same for every design
     diff = (
         df[[f"T_{k}_db" for k in study.loops]].to_numpy() - df[[f"S_{k}_db" for k in study.loops]].to_numpy()
     )
     assert_allclose(diff - diff[:, :1], 0.0, rtol=0, atol=1e-6)
-    lm = analysis.loop_metrics(study)
+    lm = hdd.loop_metrics(study)
     assert set(lm["loop"]) == {
         "outer",
         "total_conventional",
@@ -129,7 +180,7 @@ def test_frequency_responses_and_metrics(study):
 
 
 def test_pes_comparison_consistent_with_exact(study):
-    pes = analysis.pes_comparison(study, duration_s=0.5)
+    pes = hdd.pes_comparison(study, duration_s=0.5)
     # Welch-based and exact frequency-domain improvements agree within a few points
     assert abs(pes.improvement_pct - pes.improvement_analytic_pct) < 3.0
     for acc in pes.accumulated.values():
@@ -137,7 +188,7 @@ def test_pes_comparison_consistent_with_exact(study):
 
 
 def test_fig9_time_responses(study):
-    df = analysis.fig9_time_responses(study, duration_s=0.02)
+    df = hdd.fig9_time_responses(study, duration_s=0.02)
     assert not df.isna().any().any()
     # the proposed DO attenuates the plant input for the Figure 9 disturbance (after 5 ms)
     late = df["t_s"] > 0.005
@@ -146,6 +197,6 @@ def test_fig9_time_responses(study):
 
 @pytest.mark.slow
 def test_interpretation_sweep_small():
-    df = analysis.interpretation_sweep({"reference": ("no_do", "conventional")}, pes_duration_s=0.5)
+    df = hdd.interpretation_sweep({"reference": ("no_do", "conventional")}, pes_duration_s=0.5)
     assert len(df) == 2
     assert not df.isna().any().any()

@@ -9,7 +9,12 @@ import pytest
 from numpy.testing import assert_allclose
 
 from dostudy.errors import IllPosedError
-from dostudy.synthesis.loop_shift import shift_controller, shifted_q, shifted_q_polynomials, unshift_controller
+from dostudy.synthesis.loop_shift import (
+    shift_controller,
+    shifted_q,
+    shifted_q_polynomials,
+    unshift_controller,
+)
 
 
 def fr(sys, w):
@@ -47,9 +52,10 @@ def test_shifted_q_state_space_route_and_polynomials():
     assert_allclose(fr(shifted_q(control.ss(Q)), w), q / (1 - q), rtol=1e-8, atol=0)
     assert_allclose(fr(shift_controller(control.ss(Q), np.ones((1, 1))), w), q / (1 - q), rtol=1e-8, atol=0)
     # Q/(1 - Q) = N / (D - N): the subtraction keeps the exact double root at s = 0
-    num, den = shifted_q_polynomials([0.03, 1.0], np.polymul([0.01, 1.0], np.polymul([0.01, 1.0], [0.01, 1.0])))
-    assert_allclose(num, [0.03, 1.0], rtol=0, atol=0)
-    assert den[-1] == 0.0 and den[-2] == 0.0
+    # (binomial Q with tau = 1/2: N = 1.5 s + 1, D = (s/2 + 1)^3, exact in binary)
+    num, den = shifted_q_polynomials([1.5, 1.0], [0.125, 0.75, 1.5, 1.0])
+    assert_allclose(num, [1.5, 1.0], rtol=0, atol=0)
+    assert_allclose(den, [0.125, 0.75, 0.0, 0.0], rtol=0, atol=0)
     with pytest.raises(IllPosedError):
         shifted_q(control.ss([[-1.0]], [[1.0]], [[1.0]], [[1.0]]))
 

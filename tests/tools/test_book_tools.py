@@ -16,7 +16,7 @@ import nbformat
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 sys.path.insert(0, str(ROOT / "book" / "_ext"))
 
@@ -97,12 +97,15 @@ def test_run_notebook_executes_in_place_and_checks_recordings(tmp_path, monkeypa
     nb_path = tmp_path / "07_demo.ipynb"
     code = textwrap.dedent(
         """
-        from dostudy import recording
-        p = recording.write_time_series(recording.recording_path("07_demo_ts.rrd"), "t", "07/ts",
-                                        {"x/y": ([0.0, 1.0], [2.0, 3.0])})
+        import sys
+        sys.path.insert(0, {root!r})
+        from tools.book_paths import recording_path
+        from dostudy.io import recording
+        p = recording.write_time_series(recording_path("07_demo_ts.rrd"), "t", "07/ts",
+                                        {{"x/y": ([0.0, 1.0], [2.0, 3.0])}})
         print(p.name, 6 * 7)
         """
-    )
+    ).format(root=str(ROOT))
     _write_notebook(nb_path, code, "07_demo_ts.rrd")
     seconds, names = run_study.run_notebook(nb_path, timeout=120, recordings_dir=rec_dir)
     assert names == ["07_demo_ts.rrd"] and seconds > 0
