@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import ImproperModelError, InvalidParameterError, ModelError
 from ..lti.convert import as_siso_tf, relative_degree, tf_coefficients
+from ..lti.freqresp import freqresp
 from ..lti.realize import (
     check_grid,
     companion_realization,
@@ -283,8 +284,8 @@ def do_controller(
     notes: list[str] = []
     if given_shift is not None:
         w = check_grid(Q_shift)
-        h_own = np.asarray(Q_shift(1j * w)).ravel()
-        h_given = np.asarray(realize(given_shift, "Q_shifted")(1j * w)).ravel()
+        h_own = freqresp(Q_shift, w)
+        h_given = freqresp(realize(given_shift, "Q_shifted"), w)
         err = np.max(np.abs(h_own - h_given) / np.maximum(np.abs(h_own), 1e-300))
         if err < 1e-6:
             Q_shift = realize(given_shift, "Q_shifted")

@@ -13,10 +13,10 @@ import math
 
 import control
 import numpy as np
-import scipy.linalg
 
 from ..errors import InvalidParameterError
 from .convert import as_siso_tf, tf_coefficients
+from .realize import balance_arrays
 
 __all__ = ["FrequencyEvaluator", "freqresp", "phase_deg"]
 
@@ -54,10 +54,7 @@ class FrequencyEvaluator:
             self.D = float(np.asarray(sys.D, dtype=float)[0, 0])
             self.n = A.shape[0]
             if self.n:
-                _, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-                A = (1.0 / sc)[:, None] * A * sc[None, :]
-                B = (1.0 / sc)[:, None] * B
-                C = C * sc[None, :]
+                A, B, C, _ = balance_arrays(A, B, C)
                 # solved as is: an orthogonal (Hessenberg) similarity would mix the states and
                 # cost up to 1e-4 relative accuracy where |L| is small (an interconnected servo
                 # loop at 100 kHz); the diagonal balance is exact and keeps the structure

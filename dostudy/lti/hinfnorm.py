@@ -25,10 +25,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ..errors import InvalidParameterError
 from .convert import as_ss
+from .realize import balance_arrays
 
 __all__ = ["hinf_norm", "spectral_abscissa", "is_hurwitz", "sigma_max", "HinfNormResult"]
 
@@ -211,11 +211,7 @@ def hinf_norm_details(
     mags = np.abs(poles)
     mags = mags[mags > 0]
     w0 = float(np.exp(np.mean(np.log(mags)))) if mags.size else 1.0
-    As, Bs = A / w0, B / w0
-    _, (sc, _perm) = scipy.linalg.matrix_balance(As, permute=False, separate=True)
-    As = As * (1.0 / sc)[:, None] * sc[None, :]
-    Bs = Bs / sc[:, None]
-    Cs = C * sc[None, :]
+    As, Bs, Cs, _ = balance_arrays(A / w0, B / w0, C)
     ps = poles / w0
 
     # initial lower bound

@@ -34,6 +34,7 @@ __all__ = [
     "cascade_from_roots",
     "companion_realization",
     "row_realization",
+    "balance_arrays",
     "diagonal_balance",
     "osborne_balance",
     "ss_relative_degree",
@@ -43,6 +44,23 @@ __all__ = [
 
 #: The named realization forms of :func:`realize`.
 REALIZATION_FORMS = ("cascade", "companion")
+
+
+def balance_arrays(A, B, C) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(T^-1 A T, T^-1 B, C T, t)`` with ``T = diag(t)`` from :func:`scipy.linalg.matrix_balance`.
+
+    The one diagonal balancing of dostudy (used by :func:`diagonal_balance`, the frequency
+    evaluator, the H-infinity norm and the Riccati route).  The scalings are powers of 2, so
+    the similarity is exact in floating point.
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    C = np.asarray(C, dtype=float)
+    if A.shape[0] == 0:
+        return A, B, C, np.ones(0)
+    _, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    Ti = 1.0 / sc
+    return Ti[:, None] * A * sc[None, :], Ti[:, None] * B, C * sc[None, :], sc
 
 
 def diagonal_balance(sys: control.StateSpace) -> control.StateSpace:
@@ -58,15 +76,13 @@ def diagonal_balance(sys: control.StateSpace) -> control.StateSpace:
     >>> bool(abs(diagonal_balance(sys).A[0, 1]) < 1e6)
     True
     """
-    A = np.asarray(sys.A, dtype=float)
-    if A.shape[0] == 0:
+    if sys.nstates == 0:
         return sys
-    _, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-    Ti = 1.0 / sc
+    A, B, C, _ = balance_arrays(sys.A, sys.B, sys.C)
     return control.ss(
-        Ti[:, None] * A * sc[None, :],
-        Ti[:, None] * np.asarray(sys.B, dtype=float),
-        np.asarray(sys.C, dtype=float) * sc[None, :],
+        A,
+        B,
+        C,
         sys.D,
         inputs=sys.input_labels,
         outputs=sys.output_labels,
@@ -389,7 +405,9 @@ def minimal_if_exact(sys: control.StateSpace, rtol: float) -> control.StateSpace
     if red.nstates == sys.nstates:
         return sys
     w = check_grid(sys)
-    h_full = np.asarray(sys(1j * w)).ravel()
-    h_red = np.asarray(red(1j * w)).ravel()
+    from .freqresp import freqresp  # freqresp balances with this module: import here
+
+    h_full = freqresp(sys, w)
+    h_red = freqresp(red, w)
     err = np.max(np.abs(h_full - h_red) / np.maximum(np.abs(h_full), 1e-300))
     return red if err <= rtol else sys

@@ -39,10 +39,13 @@ from ..errors import (
     InvalidParameterError,
     ModelError,
     OptionalDependencyError,
+    ReconstructionError,
     RiccatiError,
     RiccatiTimeoutError,
 )
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
+from ..lti.realize import balance_arrays
+from .loop_shift import unshift_controller
 from .plant import GeneralizedPlant
 
 __all__ = [
@@ -211,11 +214,8 @@ def _verify(sys, K) -> tuple[float, bool, float]:
 
 def _scaled(A, B, C, freq_scale):
     """Realization of ``G(freq_scale * s)`` with diagonal balancing of ``A``."""
-    import scipy.linalg
-
-    As, Bs = A / freq_scale, B / freq_scale
-    _, (sc, _perm) = scipy.linalg.matrix_balance(As, permute=False, separate=True)
-    return As / sc[:, None] * sc[None, :], Bs / sc[:, None], C * sc[None, :]
+    As, Bs, Cs, _ = balance_arrays(A / freq_scale, B / freq_scale, C)
+    return As, Bs, Cs
 
 
 def _solve_child(A, B, C, D, nmeas, ncon, gamma, search, freq_scale, rtol, verify_rtol, gamma_max):
@@ -477,14 +477,14 @@ def riccati_hinfsyn(
         raise RiccatiError(f"sb10ad found no stabilizing controller ({res['calls']} calls): {res['error']}")
     K = control.ss(*res["K"])
     if shifted:
-        # K0: y0 -> u with y0 = y - D22 u  =>  u = K0 (y - D22 u)  =>  K = (I + K0 D22)^-1 K0
-        Dk = np.asarray(K.D, dtype=float).reshape(nu, ny)
-        M = np.eye(nu) + Dk @ D22
-        if np.linalg.cond(M) > 1e12:
+        # K0: y0 -> u with y0 = y - D22 u  =>  u = K0 (y - D22 u)  =>  K = K0 (I + D22 K0)^-1,
+        # the loop shift of the LMI route (one home: dostudy.synthesis.loop_shift)
+        try:
+            K = unshift_controller(K, D22)
+        except ReconstructionError as exc:
             raise RiccatiError(
-                "loop shifting is ill posed (I + D_K D22 singular); retry with loop_shift=False"
-            )
-        K = control.feedback(K, control.ss([], [], [], D22), sign=-1)
+                f"loop shifting is ill posed ({exc}); retry with loop_shift=False"
+            ) from exc
     ver, stable, a = _verify(sys, K)
     if not stable:
         raise RiccatiError(
