@@ -21,6 +21,7 @@ __all__ = [
     "ReconstructionError",
     "VerificationError",
     "RiccatiError",
+    "RiccatiVerificationError",
     "RiccatiTimeoutError",
     "OptionalDependencyError",
     "IllPosedError",
@@ -81,6 +82,10 @@ class VerificationError(SynthesisError):
 
 class RiccatiError(SynthesisError):
     """The Riccati (slycot) reference computation failed."""
+
+
+class RiccatiVerificationError(RiccatiError, VerificationError):
+    """A Riccati (slycot) controller failed the independent check (unstable loop or norm above its level)."""
 
 
 class RiccatiTimeoutError(RiccatiError):

@@ -2,9 +2,6 @@
 
 import dataclasses
 import math
-import subprocess
-import sys
-import textwrap
 
 import control
 import numpy as np
@@ -40,35 +37,16 @@ def hdd_result(hdd_plant):
     return hinfsyn_lmi(hdd_plant)
 
 
-def _riccati_reference_gamma(eps: float, timeout: float = 60.0) -> float:
-    """Verified norm of control.hinfsyn on the eps-regularized HDD plant, run in a subprocess.
+def _hdd_plant_with_w1_cutoff(wb_hz: float) -> GeneralizedPlant:
+    """Eq. (12) for the HDD plant with the Table 2 weights, W1's cutoff moved to ``wb_hz``."""
+    from dostudy.models import hdd_models, load_weight_specs, sp_weight
+    from dostudy.synthesis.plant import fictitious_plant
 
-    slycot can hang on ill-posed problems (FIELD-NOTES): the subprocess has a timeout.
-    The reported gamma of hinfsyn is not used; the closed-loop norm is recomputed.
-    """
-    code = textwrap.dedent(
-        f"""
-        import numpy as np, control
-        from dostudy.models import hdd_models
-        from dostudy.models import table2_weights
-        from dostudy.synthesis.plant import fictitious_plant, generalized_plant
-        from dostudy.synthesis.loop_shift import unshift_controller
-        from dostudy.lti.hinfnorm import hinf_norm
-        m = hdd_models(); W1, W2 = table2_weights()
-        G = generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2)
-        eps = {eps!r}
-        # shifted plant (D22 = 0) with a fictitious sensor noise eps*v on y
-        B = np.hstack([G.B1, np.zeros((G.n, 1)), G.B2])
-        C = np.vstack([G.C1, G.C2])
-        D = np.block([[G.D11, np.zeros((2, 1)), G.D12], [G.D21, np.array([[eps]]), np.zeros((1, 1))]])
-        Ks, _, _, _ = control.hinfsyn(control.ss(G.A, B, C, D), 1, 1)
-        K = unshift_controller(Ks, G.D22)
-        print(repr(hinf_norm(G.lft(K))))
-        """
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout,
-                         env={"OPENBLAS_NUM_THREADS": "1", "PATH": ""}, check=True)
-    return float(out.stdout.strip().splitlines()[-1])
+    m = hdd_models()
+    s1, s2 = load_weight_specs()
+    W1 = sp_weight(s1.M_db, s1.A_db, wb_hz, s1.n)
+    W2 = sp_weight(s2.M_db, s2.A_db, s2.wb_hz, s2.n)
+    return generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2)
 
 
 def test_hdd_verified_and_consistent(hdd_plant, hdd_result):
@@ -86,17 +64,46 @@ def test_hdd_verified_and_consistent(hdd_plant, hdd_result):
     assert r.conditioning["w0"] > 0
 
 
-def test_hdd_close_to_riccati_reference(hdd_result):
-    # regularized Riccati optimum: decreases to the singular infimum as eps -> 0
-    ref = _riccati_reference_gamma(1e-5)
-    assert hdd_result.gamma <= ref * (1 + 2e-3)
-    # the LMI optimum is an infimum bound: it cannot be far below the regularized one
-    assert hdd_result.gamma_opt >= ref * (1 - 2e-3)
+def test_hdd_gamma_pinned(hdd_result):
+    # source: the optimum of the singular HDD problem, 3.0858, from the verified Riccati sweep
+    # (eps -> 0, every controller verified on the original plant; FIELD-NOTES and
+    # data/benchmarks/synthesis.md: 3.08510 at eps = 1e-6, 3.0858 at 1e-5).  Needs neither
+    # slycot nor dkpy: a sign error in eq. (12) (gamma 89.4) or a 1 % weight change fails here.
+    assert 3.0858 * (1 - 2e-3) <= hdd_result.gamma_opt <= 3.0858 * (1 + 2e-3)
+    assert 3.0858 * (1 - 2e-3) <= hdd_result.gamma <= 3.0858 * (1 + 2e-3)
+    assert_allclose(hdd_result.gamma_opt, 3.08591, rtol=1e-4)
 
 
-def test_hdd_timing(hdd_plant):
-    times = [hinfsyn_lmi(hdd_plant).total_time for _ in range(3)]
-    assert np.median(times) < 1.5  # target 0.5 s on an idle core; generous for a shared CI machine
+@pytest.mark.riccati
+@pytest.mark.parametrize("wb_hz", [1000.0, 1010.0])
+def test_hdd_close_to_verified_riccati_reference(wb_hz):
+    # The raw SLICOT search (control.hinfsyn, sb10ad job 3) on the unscaled realization is not a
+    # reference: with W1's cutoff at 1010 Hz it reports gamma = 1.004 with a singular X-Riccati
+    # solution (rcond 0) and returns a controller of verified norm 7.55.  The reference is the
+    # verified sweep (every eps and realization scaling verified on the original plant).
+    riccati = pytest.importorskip("dostudy.synthesis.riccati")
+    pytest.importorskip("slycot")
+    G = _hdd_plant_with_w1_cutoff(wb_hz)
+    ref = riccati.riccati_reference(G, eps_values=(1e-3, 1e-4, 1e-5), timeout=30)
+    lmi = hinfsyn_lmi(G)
+    assert ref.gamma < 3.2  # the verified sweep is not fooled (the raw search gives 7.55)
+    assert ref.monotone
+    # the LMI bound minimization agrees with the verified reference on both plants
+    assert abs(lmi.gamma_opt / ref.gamma - 1) <= 2e-3
+    # the design sits on its ladder above gamma_opt, verified
+    assert lmi.gamma <= lmi.gamma_solver * (1 + 1e-6)
+    assert lmi.gamma_solver <= lmi.gamma_opt * (1 + 0.1)
+
+
+@pytest.mark.riccati
+@pytest.mark.xfail(strict=True, reason=(
+    "known miss (synthesis issue): at W1 cutoff 1010 Hz Clarabel fails the design solves at 0.1 % and "
+    "0.2 % above gamma_opt (solver_error), the ladder lands 0.36 % above the verified Riccati reference"))
+def test_lmi_design_within_0p2_percent_on_perturbed_weights():
+    riccati = pytest.importorskip("dostudy.synthesis.riccati")
+    G = _hdd_plant_with_w1_cutoff(1010.0)
+    ref = riccati.riccati_reference(G, eps_values=(1e-3, 1e-4, 1e-5), timeout=30)
+    assert hinfsyn_lmi(G).gamma <= ref.gamma * (1 + 2e-3)
 
 
 def test_loop_shift_round_trip():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import math
 import sys
 import time
 
@@ -263,3 +264,37 @@ def test_lmi_and_riccati_agree_on_regular_problem():
     g = hinf_norm(P.lft(res.K))
     assert_allclose(g, r.gamma, rtol=1e-3, atol=0)
     assert_allclose(res.gamma_opt, r.gamma, rtol=1e-3, atol=0)
+
+
+@pytest.mark.riccati
+@pytest.mark.parametrize("factor", [1.3, 1.02])
+def test_reference_keeps_the_best_verified_level_past_a_bad_one(hdd_plant, monkeypatch, factor):
+    # one bad solve (the eps = 1e-4 controller detuned: x 1.3 destabilizes the loop, x 1.02 only
+    # raises its norm) must neither stop the sweep nor displace the best verified level
+    # (eps = 1e-5); the first rule stopped at the bad level and returned eps = 1e-3
+    pytest.importorskip("slycot")
+    import dataclasses
+
+    from dostudy.synthesis import riccati as R
+
+    real = R.riccati_hinfsyn
+
+    def detuned(P, nmeas, ncon, **kw):
+        r = real(P, nmeas, ncon, **kw)
+        sys_ = P.sys if hasattr(P, "sys") else P
+        eps = float(np.asarray(sys_.D)[-1, sys_.ninputs - 2])  # the fictitious noise input of regularize
+        if abs(eps - 1e-4) < 1e-12:
+            K = control.ss(r.K.A, r.K.B, factor * np.asarray(r.K.C), factor * np.asarray(r.K.D))
+            r = dataclasses.replace(r, K=K)
+        return r
+
+    monkeypatch.setattr(R, "riccati_hinfsyn", detuned)
+    ref = R.riccati_reference(hdd_plant, eps_values=(1e-3, 1e-4, 1e-5), timeout=30)
+    by_eps = {row.eps: row for row in ref.rows}
+    if by_eps[1e-4].stable:  # worse but stabilizing: a reported monotonicity violation
+        assert by_eps[1e-4].gamma_original > by_eps[1e-3].gamma_original
+        assert not ref.monotone and ref.violations == (1e-4,)
+    else:  # destabilizing: an invalid level, skipped
+        assert math.isinf(by_eps[1e-4].gamma_original)
+    assert ref.eps == 1e-5 and ref.gamma == by_eps[1e-5].gamma_original
+    assert ref.gamma < by_eps[1e-3].gamma_original

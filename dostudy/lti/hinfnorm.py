@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.optimize
 
 from ..errors import InvalidParameterError
 from .convert import as_ss
@@ -122,7 +123,7 @@ def hinf_norm(
     *,
     rtol: float = 1e-6,
     return_frequency: bool = False,
-    imag_tol: float = 1e-7,
+    imag_tol: float = 1e-5,
     max_iter: int = 60,
     n_grid: int = 40,
 ):
@@ -145,7 +146,12 @@ def hinf_norm(
     imag_tol : float
         An eigenvalue ``lam`` of the Hamiltonian counts as imaginary when
         ``|Re lam| <= imag_tol * max(1, |lam|)`` (frequency-scaled units). Spurious
-        candidates are harmless: each one is checked by evaluating ``sigma_max``.
+        candidates are harmless: each one is checked by evaluating ``sigma_max``; a tolerance
+        that is too tight is not: near the peak the two crossing eigenvalues are nearly double
+        and come out with relative real parts of ``sqrt(eps)`` size (3e-7 was measured), so
+        ``1e-7`` stopped the iteration 6e-5 below the norm.  Default ``1e-5``.  At the end the
+        peak is also polished by a bounded scalar maximization of ``sigma_max`` (it can only
+        raise the lower bound).
     max_iter : int
         Maximum number of level-set iterations (each is one ``2n x 2n`` eigenproblem).
     n_grid : int
@@ -184,7 +190,7 @@ def hinf_norm(
 
 
 def hinf_norm_details(
-    sys, *, rtol: float = 1e-6, imag_tol: float = 1e-7, max_iter: int = 60, n_grid: int = 40
+    sys, *, rtol: float = 1e-6, imag_tol: float = 1e-5, max_iter: int = 60, n_grid: int = 40
 ) -> HinfNormResult:
     """As :func:`hinf_norm`, returning a :class:`HinfNormResult` (norm, frequency, iterations)."""
     if not (0.0 < rtol < 0.1):
@@ -251,4 +257,26 @@ def hinf_norm_details(
         if vals[k] <= g_lb * (1.0 + 0.5 * rtol):
             break  # only spurious near-axis eigenvalues: no level above (1 + rtol/2) g_lb
         g_lb, w_pk = float(vals[k]), float(pts[k])
+    g_lb, w_pk = _polish_peak(As, Bs, Cs, D, g_lb, w_pk)
     return HinfNormResult(g_lb, w_pk * w0 if math.isfinite(w_pk) else math.inf, it)
+
+
+def _polish_peak(A, B, C, D, g_lb: float, w_pk: float) -> tuple[float, float]:
+    """Raise the lower bound by a bounded maximization of ``sigma_max`` around ``w_pk`` (log scale).
+
+    The level-set iteration ends when the Hamiltonian shows no imaginary eigenvalue at
+    ``(1 + 2 rtol) g_lb``; an eigenvalue computed too far off the axis can end it early, and
+    this local search recovers the peak (every value it returns is an attained ``sigma_max``).
+    """
+    if not (math.isfinite(w_pk) and w_pk > 0):
+        return g_lb, w_pk
+    x0 = math.log(w_pk)
+
+    def neg(x: float) -> float:
+        return -float(sigma_max(A, B, C, D, np.array([math.exp(x)]))[0])
+
+    res = scipy.optimize.minimize_scalar(neg, bounds=(x0 - 0.5, x0 + 0.5), method="bounded",
+                                         options={"xatol": 1e-10})
+    if -res.fun > g_lb:
+        return float(-res.fun), float(math.exp(res.x))
+    return g_lb, w_pk

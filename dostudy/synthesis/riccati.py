@@ -42,6 +42,7 @@ from ..errors import (
     ReconstructionError,
     RiccatiError,
     RiccatiTimeoutError,
+    RiccatiVerificationError,
 )
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from ..lti.realize import balance_arrays
@@ -487,9 +488,17 @@ def riccati_hinfsyn(
             ) from exc
     ver, stable, a = _verify(sys, K)
     if not stable:
-        raise RiccatiError(
+        raise RiccatiVerificationError(
             "the sb10ad controller does not stabilize the plant "
             f"(closed-loop spectral abscissa {a:.3g} rad/s)"
+        )
+    level = float(res["gamma_reported"])
+    if search != "slicot" and not ver <= level * (1.0 + verify_rtol):
+        # the verified search accepted this level only after the same check in the child: a
+        # failure here means the returned controller is not the one that was checked
+        raise RiccatiVerificationError(
+            f"verified closed-loop norm {ver:.6g} exceeds the accepted level {level:.6g} "
+            f"(1 + verify_rtol = {1 + verify_rtol:g}); retry with another freq_scale or the LMI route"
         )
     return RiccatiResult(K=K, gamma=ver, gamma_reported=float(res["gamma_reported"]), stable=stable,
                          spectral_abscissa=a, solve_time=float(res["solve_time"]),
@@ -550,6 +559,13 @@ class RiccatiReference:
         how far from converged the reference is; ``nan`` if only one level was accepted).
     K : control.StateSpace
         The controller attaining ``gamma`` on the original plant.
+    monotone : bool
+        The verified original-plant norms of the valid levels do not increase as ``eps``
+        decreases (within ``monotone_rtol``), as the exact regularized optimum does not.
+    violations : tuple of float
+        The levels ``eps`` whose norm rose above that of a larger ``eps`` (a numerical breakdown
+        of the Riccati formulas or of ``sb10ad``'s search; their controllers still count, since
+        each is verified on the original plant).
     """
 
     rows: tuple
@@ -557,6 +573,8 @@ class RiccatiReference:
     eps: float
     convergence: float
     K: control.StateSpace = field(repr=False)
+    monotone: bool = True
+    violations: tuple = ()
 
     def table(self) -> list[dict]:
         """The sweep as a list of dicts (for ``pandas.DataFrame``)."""
@@ -582,12 +600,14 @@ def riccati_reference(
     them), keeping the controller of least verified norm on the regularized plant. That
     controller is then evaluated on the original plant.
 
-    Rule for the reference: walk the levels in decreasing ``eps``; a level is *accepted* while it
-    succeeded, its closed loop with the original plant is stable, and its original-plant norm
-    does not exceed the previous accepted one by more than ``monotone_rtol`` (the exact optimum
-    is monotone in ``eps``). The walk stops at the first level breaking these conditions (the
-    numerical breakdown of the Riccati formulas for small ``eps``). The reference is the
-    original-plant norm of the last accepted level.
+    Rule for the reference: a level is *valid* when its controller stabilizes the original
+    plant and its norm there was recomputed (every such norm is attained, hence an upper bound
+    of the singular optimum).  The reference is the least verified original-plant norm over the
+    valid levels.  The norms should not increase as ``eps`` decreases; a level whose norm does
+    (by more than ``monotone_rtol`` over the best of the larger levels) is reported in
+    ``violations`` and ``monotone`` is False, but it cannot displace a better level.  (The first
+    rule walked the levels and stopped at the first non-monotone one: a single bad solve could
+    then hide every later, better level.)
 
     Parameters
     ----------
@@ -645,21 +665,24 @@ def riccati_reference(
         g0, st0, _ = _verify(sys, r.K)  # same controller on the original plant
         rows.append(RiccatiSweepRow(eps, r.gamma_reported, r.gamma, g0, st0, dt, fs, ""))
         controllers.append(r.K)
-    accepted = []
-    for i, row in enumerate(rows):
-        ok = not row.error and row.stable and math.isfinite(row.gamma_original)
-        if ok and accepted:
-            ok = row.gamma_original <= rows[accepted[-1]].gamma_original * (1 + monotone_rtol)
-        if not ok:
-            break
-        accepted.append(i)
-    if not accepted:
+    valid = [i for i, row in enumerate(rows)
+             if not row.error and row.stable and math.isfinite(row.gamma_original)]
+    if not valid:
         raise RiccatiError(
             "no regularization level gave a stabilizing verified controller: "
             + "; ".join(f"eps={r.eps:g}: {r.error or 'unstable'}" for r in rows)
         )
-    k = accepted[-1]
-    conv = (math.nan if len(accepted) < 2 else
-            (rows[accepted[-2]].gamma_original - rows[k].gamma_original) / rows[k].gamma_original)
+    violations = []
+    best_so_far = math.inf
+    for i in valid:  # decreasing eps
+        g = rows[i].gamma_original
+        if g > best_so_far * (1 + monotone_rtol):
+            violations.append(rows[i].eps)
+        best_so_far = min(best_so_far, g)
+    k = min(valid, key=lambda i: rows[i].gamma_original)
+    larger = [i for i in valid if i < k]
+    conv = (math.nan if not larger else
+            (min(rows[i].gamma_original for i in larger) - rows[k].gamma_original) / rows[k].gamma_original)
     return RiccatiReference(rows=tuple(rows), gamma=rows[k].gamma_original, eps=rows[k].eps,
-                            convergence=conv, K=controllers[k])
+                            convergence=conv, K=controllers[k], monotone=not violations,
+                            violations=tuple(violations))

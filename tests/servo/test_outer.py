@@ -96,3 +96,16 @@ def test_outer_loop_bad_input(hdd):
         outer_loop(hdd.P_n, hdd.P_id, crossover_hz=1e7)
     with pytest.raises(ModelError, match="strictly proper"):
         physical_realization(control.tf([1, 1], [1, 2]))
+
+
+def test_outer_loop_pinned(outer):
+    # pinned values of the study's outer loop (960 Hz target, regulator zeta 0.7, estimator 3x
+    # faster with zeta 0.7), as printed by notebook 01; an estimator damping x 0.8 (GM 10.19 ->
+    # 9.10 dB, crossover still 960 Hz) must fail here
+    assert_allclose(outer.K, [[1548.2049810, 0.39185596473]], rtol=1e-6)
+    assert_allclose(outer.L.ravel(), [2.1553197285e4, 2.3710906996e8], rtol=1e-6)
+    assert_allclose(outer.crossover_hz, 960.0, rtol=1e-4)
+    assert_allclose(outer.gm_db, 10.194544, rtol=1e-5)
+    assert_allclose(outer.pm_deg, 42.624818, rtol=1e-5)
+    assert_allclose(outer.gm_hz, 2855.4638, rtol=1e-5)
+    assert_allclose(outer.regulator_wn_hz, 833.40397, rtol=1e-5)

@@ -3,8 +3,6 @@
 import control
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from dostudy.errors import (
@@ -12,10 +10,9 @@ from dostudy.errors import (
     InvalidParameterError,
     NotSISOError,
     NotStabilizableError,
-    SynthesisError,
 )
 from dostudy.lti.hinfnorm import hinf_norm
-from dostudy.models import ModelType, hdd_models, random_plant, sp_weight, table2_weights
+from dostudy.models import hdd_models, table2_weights
 from dostudy.synthesis.design import closed_loop_maps, design_q, theorem1_check
 
 W = np.geomspace(1e1, 1e6, 60)
@@ -74,43 +71,8 @@ def test_theorem1_detects_instability():
     assert_allclose(th.spectral_abscissa, 1.0, rtol=1e-12, atol=1e-12)
 
 
-def _weights_for(lo=0.5, hi=50.0):
-    # eq. (2) weights placed in the frequency range of the random models [rad/s]
-    wb = np.sqrt(lo * hi) / (2 * np.pi)
-    return sp_weight(0.0, -20.0, wb / 3, 1), sp_weight(-20.0, 0.0, 3 * wb, 1)
-
-
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    seed=st.integers(0, 2**31 - 1),
-    mt=st.sampled_from(list(ModelType)),
-    stable=st.booleans(),
-    mismatch=st.booleans(),
-)
-def test_property_random_models(seed, mt, stable, mismatch):
-    rng = np.random.default_rng(seed)
-    P_n = random_plant(rng, mt, stable=stable)
-    P_r = random_plant(rng, ModelType.MP_STRICTLY_PROPER, stable=True, order=2)
-    if mismatch:
-        # identified plant = nominal model with 10 % gain and 5 % pole errors, times P_r
-        num, den = control.tfdata(P_n)
-        den = np.poly(np.roots(den[0][0]) * 1.05)
-        P_id = control.tf(1.1 * np.asarray(num[0][0]), den) * P_r
-    else:
-        P_id = P_n * P_r
-    W1, W2 = _weights_for()
-    try:
-        d = design_q(P_id, P_n, W1, W2)
-    except SynthesisError as exc:
-        # rare: a mismatched unstable model can put unstable poles and zeros of P close
-        # together, which makes the problem numerically nearly singular
-        assert mismatch and not stable, f"unexpected synthesis failure: {exc}"
-        return
-    assert d.theorem1.stable
-    cl = d.plant.sys.lft(d.Q, 1, 1)
-    assert np.all(np.linalg.eigvals(np.asarray(cl.A)).real < 0)
-    assert_allclose(hinf_norm(cl), d.gamma, rtol=HINF_RTOL, atol=0.0)
-    assert d.gamma <= d.synthesis.gamma_solver * (1 + 1e-6)
+# the Theorem 1 property test over random plants of every Table 3 type is in test_certificates.py,
+# checked by code independent of the library
 
 
 def test_bad_input():

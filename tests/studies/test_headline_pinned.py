@@ -1,0 +1,69 @@
+"""The HDD study's headline numbers, pinned (issue: they were checked only by nbval, as text).
+
+Source of every value: the committed outputs of notebooks 04 and 05 (default interpretation,
+the claims table ``data/results/claims.csv``), recomputed here by the library.  Tolerances:
+band edges and percentages ``rtol = 1e-3`` (their printed precision), margins ``rtol = 1e-4``.
+"""
+
+import pytest
+from numpy.testing import assert_allclose
+
+from dostudy.studies import hdd
+
+
+@pytest.fixture(scope="module", params=["no_do", "conventional"])
+def headline(request):
+    return request.param, hdd.headline_figures(reference=request.param)
+
+
+PINNED = {
+    # reference: (S band [Hz], T band [Hz], PES improvement sim / exact [%], max degradation [dB])
+    "no_do": ((1.0, 1819.86), (1.0, 1819.86), 61.798, 61.983, None),
+    "conventional": ((9.8692, 5818.58), (9.8692, 5818.58), 27.841, 27.822, 15.782),
+}
+
+
+def test_headline_bands_and_pes(headline):
+    ref, h = headline
+    s_band, t_band, pes, pes_exact, degradation = PINNED[ref]
+    assert_allclose(h["S_band_hz"], s_band, rtol=1e-3)
+    assert_allclose(h["T_band_hz"], t_band, rtol=1e-3)
+    assert_allclose(h["pes_improvement_pct"], pes, rtol=1e-3)
+    assert_allclose(h["pes_improvement_analytic_pct"], pes_exact, rtol=1e-3)
+    if degradation is None:
+        assert not h["T_worse_below_hz"]
+    else:
+        assert h["T_worse_below_hz"]
+        assert_allclose(h["T_max_degradation_db"], degradation, rtol=1e-3)
+
+
+def test_headline_design_numbers(headline):
+    _, h = headline
+    assert h["stable"]
+    assert (h["q_order"], h["do_order"]) == (6, 8)
+    assert_allclose(h["gamma"], 3.0920, rtol=1e-4)
+    assert_allclose(h["stability_limit_hz"], 2550.80, rtol=1e-4)
+    assert_allclose(h["compensator_tau_hz"], 12864.5, rtol=1e-4)
+    assert_allclose(h["compensator_zeta"], 1.0, rtol=1e-9)  # on the search box (the DO-loop reading)
+    assert_allclose(h["M"], 263.462, rtol=1e-4)
+    assert_allclose((h["crossover_hz"], h["gm_db"], h["pm_deg"]), (960.0, 10.1945, 42.6248), rtol=1e-4)
+
+
+#: loop -> (crossover [Hz], GM [dB], PM [deg], r1, r2): notebook 05, "loop metrics" table
+LOOPS = {
+    "outer": (959.9996, 10.194544, 42.624818, 0.598443, 0.523184),
+    "total_conventional": (1445.368, 8.323462, 38.357418, 0.488702, 0.763016),
+    "do_conventional": (650.2437, 17.045528, 64.798704, 0.772198, 0.348197),
+    "total_proposed": (1563.265, 10.527239, 41.302215, 0.538528, 0.466429),
+    "do_proposed": (832.8293, 54.421567, 58.993425, 0.812363, 0.00190074),
+}
+
+
+def test_loop_margins_pinned():
+    table = hdd.loop_metrics(hdd.build_study()).set_index("loop")
+    assert set(table.index) == set(LOOPS)
+    for loop, expected in LOOPS.items():
+        row = table.loc[loop]
+        assert bool(row["stable"]), loop
+        got = (row["crossover_hz"], row["gm_db"], row["pm_deg"], row["r1"], row["r2"])
+        assert_allclose(got, expected, rtol=1e-4, err_msg=loop)
