@@ -9,7 +9,12 @@ downloads a browser here) with a fresh profile, and checks:
    points off this machine, in any built HTML page and in the staged viewer's index.html;
    the browser blocks and reports every request that is not to 127.0.0.1;
 2. MathJax typeset every math element (``mjx-container`` inside each ``.math`` element,
-   no raw ``$$``, ``\\[`` or ``\\(`` left in them);
+   no raw ``$$``, ``\\[`` or ``\\(`` left in them) *without an error*: a formula MathJax cannot
+   render becomes an ``mjx-merror`` element with red text (e.g. "\\tag not allowed in split
+   environment") and does not raise anywhere, so every ``mjx-merror`` is a problem;
+2b. no text runs off its box: a ``pre`` (code cell, output) whose content is wider than the box
+   (``scrollWidth > clientWidth``), or a table wider than its column that no scrolling
+   container holds, is a problem (at the 1280 px viewport);
 3. every ``<img>`` loaded (``naturalWidth > 0``);
 4. every Rerun viewer iframe has an absolute ``?url=`` to its recording, the recording was
    fetched with HTTP 200 and its full size, the viewer started (``window._handle``),
@@ -194,8 +199,45 @@ _MATH_JS = """() => {
     const t = Array.from(m.childNodes).filter(n => n.nodeType === 3).map(n => n.textContent).join('');
     return t.includes('$$') || t.includes('\\\\[') || t.includes('\\\\(');
   }).length;
+  const errs = Array.from(document.querySelectorAll('mjx-merror'));
   return {n: maths.length, untypeset: untypeset, raw: raw,
-          containers: document.querySelectorAll('mjx-container').length};
+          containers: document.querySelectorAll('mjx-container').length,
+          errors: errs.map(e => (e.getAttribute('data-mjx-error') || e.textContent || '').slice(0, 120))};
+}"""
+
+_OVERFLOW_JS = """() => {
+  const out = [];
+  const scrolls = el => {
+    for (let a = el.parentElement; a; a = a.parentElement) {
+      const ox = getComputedStyle(a).overflowX;
+      if ((ox === 'auto' || ox === 'scroll') && a.clientWidth < el.scrollWidth + 1) return true;
+      if (a.tagName === 'MAIN' || a.tagName === 'BODY') return false;
+    }
+    return false;
+  };
+  for (const p of document.querySelectorAll('pre')) {
+    if (p.offsetParent === null) continue;  // hidden (e.g. collapsed)
+    if (p.scrollWidth > p.clientWidth + 1)
+      out.push('pre: ' + p.textContent.trim().split('\\n')[0].slice(0, 60));
+  }
+  for (const m of document.querySelectorAll('mjx-container[display="true"]')) {
+    if (m.offsetParent === null || !m.firstElementChild) continue;
+    const box = m.parentElement.getBoundingClientRect();
+    const r = m.firstElementChild.getBoundingClientRect();
+    // overflow to the left is never reachable, even in a scrolling box (a centred formula
+    // wider than its column loses its beginning); to the right it is, if the box scrolls
+    if (r.left < box.left - 1 || (r.right > box.right + 1 && !scrolls(m.firstElementChild)))
+      out.push('display math: ' + (m.getAttribute('aria-label') || m.textContent).slice(0, 60));
+  }
+  for (const t of document.querySelectorAll('table')) {
+    if (t.offsetParent === null) continue;
+    const box = t.parentElement;
+    const ox = getComputedStyle(t).overflowX;
+    if ((ox === 'auto' || ox === 'scroll') && t.clientWidth <= box.clientWidth + 1) continue;
+    if (t.scrollWidth > box.clientWidth + 1 && !scrolls(t))
+      out.push('table: ' + t.textContent.trim().replace(/\\s+/g, ' ').slice(0, 60));
+  }
+  return out;
 }"""
 
 _IMG_JS = """() => Array.from(document.images).map(i => ({src: i.currentSrc || i.src,
@@ -213,8 +255,16 @@ def _check_math(page, rep: PageReport, timeout_s: float) -> None:
         rep.problems.append(
             f"MathJax: {m['untypeset']} of {m['n']} math elements not typeset, {m['raw']} raw"
         )
-    elif m["n"]:
+    if m.get("errors"):
+        rep.problems.append(f"MathJax error in {len(m['errors'])} formula(s): {m['errors'][:3]}")
+    elif m["n"] and not (m["untypeset"] or m["raw"]):
         rep.notes.append(f"math {m['n']} typeset ({m['containers']} mjx-container)")
+
+
+def _check_overflow(page, rep: PageReport) -> None:
+    over = page.evaluate(_OVERFLOW_JS)
+    if over:
+        rep.problems.append(f"text runs off its box in {len(over)} element(s): {over[:4]}")
 
 
 def _check_images(page, rep: PageReport) -> None:
@@ -338,6 +388,7 @@ def _check_page(ctx, base: str, rel: str, html_dir: Path, shots: Path, blocked: 
     try:
         page.goto(base + rel, wait_until="load", timeout=timeout_s * 1000)
         _check_math(page, rep, timeout_s)
+        _check_overflow(page, rep)
         _check_images(page, rep)
         _check_viewers(page, rep, base, html_dir, shots, responses, timeout_s)
         page.evaluate("() => window.scrollTo(0, 0)")

@@ -200,3 +200,52 @@ def test_interpretation_sweep_small():
     df = hdd.interpretation_sweep({"reference": ("no_do", "conventional")}, pes_duration_s=0.5)
     assert len(df) == 2
     assert not df.isna().any().any()
+
+
+#: amplitude [-] and frequency [Hz] of the components of the Figure-9 disturbance
+FIG9_COMPONENTS = ((1.0, 50.0), (0.5, 500.0), (0.3, 1000.0))
+
+
+def _steady_state(sys, t):
+    # the analytic steady state of a sum of sinusoids through sys: sum_k A_k |H_k| sin(w_k t + arg H_k)
+    out = np.zeros_like(t)
+    for amp, f in FIG9_COMPONENTS:
+        h = hdd.response_hz(sys, [f])[0]
+        out += amp * abs(h) * np.sin(2 * np.pi * f * t + np.angle(h))
+    return out
+
+
+@pytest.mark.parametrize("hold, within", [("foh", True), ("zoh", False)])
+def test_fig9_rms_matches_the_analytic_steady_state(study, hold, within):
+    # Figure 9's u_Pin RMS over t >= 50 ms within 0.1 % of the exact steady state; the
+    # zero-order hold misses it by 1-2 % (the feedthrough d -> u_Pin is not delayed, the
+    # dynamic path is).  y has no feedthrough: both holds agree, and its 0.2 % distance from
+    # the steady state is the transient of the conventional loop's slow pole (-49 rad/s),
+    # not the hold.
+    tr = hdd.fig9_time_responses(study, hold=hold)
+    t = tr["t_s"].to_numpy()
+    keep = t >= 0.05
+    for name, cl in study.loops.items():
+        sim = np.sqrt(np.mean(tr[f"u_Pin_{name}"].to_numpy()[keep] ** 2))
+        ref = np.sqrt(np.mean(_steady_state(cl.transfer("u_Pin"), t)[keep] ** 2))
+        err = abs(sim / ref - 1)
+        if within:
+            assert err <= 1e-3, (hold, name, err)
+        else:
+            assert err > 5e-3, (hold, name, err)
+        y_sim = np.sqrt(np.mean(tr[f"y_{name}"].to_numpy()[keep] ** 2))
+        y_ref = np.sqrt(np.mean(_steady_state(cl.transfer("y"), t)[keep] ** 2))
+        assert abs(y_sim / y_ref - 1) <= 3e-3, (hold, name)
+
+
+def test_fig9_hold_does_not_change_y(study):
+    foh = hdd.fig9_time_responses(study, hold="foh")
+    zoh = hdd.fig9_time_responses(study, hold="zoh")
+    for name in study.loops:
+        a, b = (np.sqrt(np.mean(x[f"y_{name}"].to_numpy()[x["t_s"] >= 0.05] ** 2)) for x in (foh, zoh))
+        assert abs(a / b - 1) <= 1e-3, name
+
+
+def test_config_fig9_hold_is_validated():
+    with pytest.raises(InvalidParameterError, match="fig9_hold"):
+        hdd.StudyConfig(fig9_hold="cubic")

@@ -352,18 +352,35 @@ def _analytic_variance(sys, fs_hz: float, kind: str, n: int = 200_000) -> float:
 
 
 def fig9_time_responses(
-    study: Study, *, fs_hz: float = CONFIG.fs_hz, duration_s: float = CONFIG.fig9_duration_s
+    study: Study,
+    *,
+    fs_hz: float = CONFIG.fs_hz,
+    duration_s: float = CONFIG.fig9_duration_s,
+    hold: str = CONFIG.fig9_hold,
 ) -> pd.DataFrame:
     """Responses to ``d(t) = sin(2 pi 50 t) + 0.5 sin(2 pi 500 t) + 0.3 sin(2 pi 1000 t)`` (Figure 9).
 
-    Columns: ``t_s`` [s], ``d``, ``u_Pin_<design>`` (plant input, the "time response of the
-    sensitivity function") and ``y_<design>`` [rad] for every design.
+    Parameters
+    ----------
+    study : Study
+    fs_hz : float
+        Sampling rate [Hz].
+    duration_s : float
+        Length [s].
+    hold : {"foh", "zoh"}
+        Input hold between samples (see :class:`~.config.StudyConfig`, ``fig9_hold``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``t_s`` [s], ``d``, ``u_Pin_<design>`` (plant input, the "time response of the
+        sensitivity function") and ``y_<design>`` [rad] for every design.
     """
     t = simulation.time_vector(duration_s, fs_hz)
     d = simulation.fig9_disturbance(t)
     out = {"t_s": t, "d": d}
     for name, cl in study.loops.items():
-        r = simulation.simulate(cl.sys, d, fs_hz, outputs=["u_Pin", "y"])
+        r = simulation.simulate(cl.sys, d, fs_hz, outputs=["u_Pin", "y"], hold=hold)
         out[f"u_Pin_{name}"] = r["u_Pin"]
         out[f"y_{name}"] = r["y"]
     return pd.DataFrame(out)

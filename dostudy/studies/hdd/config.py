@@ -56,6 +56,13 @@ class StudyConfig:
         Seed of the random disturbance.
     pes_duration_s, fig9_duration_s : float
         Lengths of the random-disturbance (Figure 11) and Figure-9 simulations [s].
+    fig9_hold : {"foh", "zoh"}
+        Input hold of the Figure-9 simulation.  ``"foh"`` (default): the smooth sinusoidal
+        disturbance is linear between samples, so the sampled response is exact to
+        ``O((w T)^2)``; ``"zoh"`` delays the dynamic path by half a sample while the direct
+        feedthrough ``d -> u_Pin`` is not, which biased the ``u_Pin`` RMS by +1 % to +2 %
+        (measured; ``y`` has no feedthrough and is unaffected).  The random disturbance of
+        Figure 11 stays zero-order held (white noise held over each sample).
     welch_nperseg : int
         Welch segment length of the PES spectra [samples].
     band_grid_hz : (float, float, int)
@@ -93,6 +100,7 @@ class StudyConfig:
     seed: int = 20200914
     pes_duration_s: float = 2.0
     fig9_duration_s: float = 0.1
+    fig9_hold: str = "foh"
     welch_nperseg: int = 2**14
     band_grid_hz: tuple[float, float, int] = (1.0, 1.0e5, 3000)
     paper_S_band_hz: tuple[float, float] = (500.0, 3000.0)
@@ -115,6 +123,8 @@ class StudyConfig:
         for k in ("outer_crossover_hz", "regulator_zeta", "estimator_ratio", "estimator_zeta", "w1_cutoff_hz",
                   "fs_hz", "pes_duration_s", "fig9_duration_s"):
             set_(k, check_positive(k, getattr(self, k)))
+        if self.fig9_hold not in ("foh", "zoh"):
+            raise InvalidParameterError(f"fig9_hold must be 'foh' or 'zoh', got {self.fig9_hold!r}")
         if self.estimator_ratio <= 1.0:
             raise InvalidParameterError(f"estimator_ratio must be > 1, got {self.estimator_ratio}")
         try:
