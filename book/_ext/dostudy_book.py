@@ -52,12 +52,39 @@ _NAME = re.compile(r"^[A-Za-z0-9_.\-]+\.rrd$")
 _EMBED_SCRIPT = (
     "(function(){var f=document.currentScript.previousElementSibling;"
     "var here=window.location.href;"
+    # opened from disk the wasm viewer cannot fetch anything and stays on its loading screen
+    # without a word: say why and what to run instead
+    "if(window.location.protocol==='file:'){var m=document.createElement('p');"
+    "m.className='rerun-file-warning';m.textContent='This Rerun viewer needs the book served over "
+    "HTTP (a page opened from disk cannot load it): run  python -m http.server --directory "
+    "book/_build/html 8000  and open http://127.0.0.1:8000/, or open the recording with the '"
+    "+'download link below.';f.replaceWith(m);return;}"
     "var v=new URL(f.getAttribute('data-viewer'),here);"
     "v.searchParams.append('url',new URL(f.getAttribute('data-recording'),here).href);"
     "v.searchParams.set('hide_welcome_screen','1');"
     "v.searchParams.set('persist','0');"
     "f.src=v.href;})();"
 )
+
+
+#: The key every caption of a spectrum viewer carries: the viewer has no logarithmic axis.
+FREQUENCY_KEY = (
+    "Frequency axis: the timeline log10_f_Hz_x1000 is 1000 log10(f / 1 Hz), "
+    "so 1000 = 10 Hz, 2000 = 100 Hz, 3000 = 1 kHz, 4000 = 10 kHz, 5000 = 100 kHz."
+)
+
+
+def _timeline_key(rec: Path) -> str:
+    """:data:`FREQUENCY_KEY` when the recording ``rec`` logs on the log-frequency timeline."""
+    try:
+        from dostudy.io.recording import LOG_FREQUENCY_TIMELINE, read_recording
+
+        contents = read_recording(rec)
+    except Exception:  # noqa: BLE001 - a caption key is optional; the recording check reports problems
+        return ""
+    if any(s.timeline == LOG_FREQUENCY_TIMELINE for s in contents.series.values()):
+        return FREQUENCY_KEY
+    return ""
 
 
 def staged_viewer_problem(extra_dir: Path) -> str | None:
@@ -128,6 +155,9 @@ class RerunViewer(SphinxDirective):
         caption = self.options.get("caption", "")
         esc_name = html.escape(name)
         rec_url = f"{up}{RECORDINGS_URL_DIR}/{esc_name}"
+        key = _timeline_key(rec)
+        if key:
+            caption = f"{caption} {key}".strip()
         markup = (
             f'<figure class="rerun-embed" data-recording-name="{esc_name}">\n'
             f'<iframe class="rerun-viewer" title="Rerun viewer: {esc_name}" '

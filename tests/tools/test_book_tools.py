@@ -224,6 +224,31 @@ def test_rerun_viewer_directive_embeds_absolute_url_iframe(tmp_path):
     assert (out / "rerun-viewer" / "index.html").is_file()
 
 
+def test_rerun_viewer_caption_keys_spectra_and_warns_from_disk(tmp_path):
+    # a spectrum recording gets the decade key of its log-frequency timeline in the caption; a
+    # time series does not; the embed script replaces the viewer by a message under file://
+    from dostudy.io import recording
+
+    _stage_fake_viewer(tmp_path, importlib.metadata.version("rerun-sdk"))
+    rec_dir = tmp_path / "recordings"
+    rec_dir.mkdir()
+    f = np.geomspace(10.0, 1e5, 50)
+    recording.write_spectra(rec_dir / "01_a_spectra.rrd", "dostudy", "01_a/spectra",
+                            {"g/x/magnitude_db": (f, np.zeros_like(f))})
+    t = np.linspace(0.0, 1.0, 50)
+    recording.write_time_series(rec_dir / "01_a_time.rrd", "dostudy", "01_a/time", {"g/x/y": (t, t)})
+    index = ("Top\n===\n\n.. rerun-viewer:: 01_a_spectra.rrd\n   :caption: Spectra.\n\n"
+             ".. rerun-viewer:: 01_a_time.rrd\n   :caption: Time.\n")
+    out, warnings = _sphinx_build(tmp_path, {"index.rst": index})
+    assert "WARNING" not in warnings, warnings
+    top = (out / "index.html").read_text()
+    figures = top.split('<figure class="rerun-embed"')[1:]
+    assert len(figures) == 2
+    assert dostudy_book.FREQUENCY_KEY in figures[0] and "5000 = 100 kHz" in figures[0]
+    assert dostudy_book.FREQUENCY_KEY not in figures[1]
+    assert "window.location.protocol==='file:'" in top and "needs the book served over" in top
+
+
 def test_rerun_viewer_directive_warns_on_missing_recording_or_viewer(tmp_path):
     _stage_fake_viewer(tmp_path, "0.0.1")
     (tmp_path / "recordings").mkdir()
