@@ -25,6 +25,7 @@ Directives (usable in MyST markdown cells of notebooks and in ``.md`` pages):
 
 from __future__ import annotations
 
+import csv
 import html
 import importlib.metadata
 import re
@@ -173,35 +174,106 @@ class RerunViewer(SphinxDirective):
         return [nodes.raw("", markup, format="html")]
 
 
+_CLAIM_HEADERS = {
+    "id": "id", "source": "source", "claim": "claim", "paper_value": "paper",
+    "reproduced_value": "reproduced", "status": "status", "rule": "rule", "note": "note",
+    "where": "computed in",
+}
+
+
+def _read_claims(env, lineno, argument):
+    """``(csv path, rows)`` of the claims file named by a directive argument, or ``(path, None)``."""
+    source_dir = Path(env.srcdir) / Path(env.docname).parent
+    csv_path = (source_dir / argument).resolve()
+    if not csv_path.is_file():
+        return csv_path, None
+    env.note_dependency(str(csv_path))
+    with open(csv_path, newline="") as fh:
+        return csv_path, list(csv.DictReader(fh))
+
+
+def _missing_claims(env, lineno, csv_path):
+    msg = (
+        f"claims: {csv_path} does not exist yet: it is written by the study's notebooks (`make book`)"
+    )
+    if env.config.dostudy_claims_required:
+        logger.warning(msg, location=(env.docname, lineno))
+        return []
+    note = nodes.warning()
+    note += nodes.paragraph(text=f"{csv_path.name} has not been produced yet: run `make book`.")
+    return [note]
+
+
 class ClaimsTable(CSVTable):
-    """``{claims-table} PATH.csv``: a csv-table with a header row, from a file."""
+    """``{claims-table} PATH.csv`` with option ``:kind: claim|check``: the rows of one kind.
+
+    Column ``where`` (a page path and section anchor relative to the book root) becomes a link.
+    """
 
     required_arguments = 1
     optional_arguments = 0
     has_content = False
-    option_spec = {"widths": directives.unchanged, "class": directives.class_option}
+    option_spec = {"widths": directives.unchanged, "class": directives.class_option,
+                   "kind": directives.unchanged}
 
     def run(self):
         env = self.state.document.settings.env
-        source_dir = Path(env.srcdir) / Path(env.docname).parent
-        csv_path = (source_dir / self.arguments[0]).resolve()
-        if not csv_path.is_file():
-            msg = (
-                f"claims-table: {csv_path} does not exist yet: it is written by the study's notebooks "
-                "(`make book`)"
-            )
-            if env.config.dostudy_claims_required:
-                logger.warning(msg, location=(env.docname, self.lineno))
-                return []
-            note = nodes.warning()
-            note += nodes.paragraph(text=f"{csv_path.name} has not been produced yet: run `make book`.")
-            return [note]
-        env.note_dependency(str(csv_path))
-        self.options["file"] = str(csv_path)
+        csv_path, rows = _read_claims(env, self.lineno, self.arguments[0])
+        if rows is None:
+            return _missing_claims(env, self.lineno, csv_path)
+        kind = self.options.pop("kind", None)
+        if kind is not None:
+            rows = [r for r in rows if r.get("kind") == kind]
+        if rows and "kind" in rows[0]:
+            cols = [c for c in _CLAIM_HEADERS if c in rows[0]]
+        else:  # a table without the claims module's columns: shown as it is
+            cols = list(rows[0]) if rows else []
+        up = "../" * env.docname.count("/")
+        out = Path(env.app.doctreedir) / "dostudy-claims" / f"{env.docname.replace('/', '_')}-{kind}.csv"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with open(out, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow([_CLAIM_HEADERS.get(c, c) for c in cols])
+            for r in rows:
+                cells = []
+                for c in cols:
+                    v = r.get(c, "")
+                    if c == "where" and v:
+                        page, _, anchor = v.partition("#")
+                        label = Path(page).stem.replace("_", " ")
+                        if anchor:
+                            label += ", " + anchor.replace("-", " ")
+                        v = f"`{label} <{up}{v}>`__"
+                    cells.append(v)
+                w.writerow(cells)
+        self.options["file"] = str(out)
         self.options["header-rows"] = 1
         self.options.setdefault("class", ["dostudy-claims"])
         self.arguments = []  # csv-table takes the title as argument; the caption is the page
         return super().run()
+
+
+class ClaimsSummary(SphinxDirective):
+    """``{claims-summary} PATH.csv``: the counts of claims and checks by status."""
+
+    required_arguments = 1
+    has_content = False
+
+    def run(self):
+        env = self.state.document.settings.env
+        csv_path, rows = _read_claims(env, self.lineno, self.arguments[0])
+        if rows is None:
+            return _missing_claims(env, self.lineno, csv_path)
+        items = nodes.bullet_list()
+        groups = (("claim", "claims of the paper", ("reproduced", "partly", "not reproduced")),
+                  ("check", "checks of the study", ("pass", "fail")))
+        for kind, label, statuses in groups:
+            sel = [r for r in rows if r.get("kind") == kind]
+            counts = ", ".join(f"{s} {sum(r['status'] == s for r in sel)}" for s in statuses)
+            item = nodes.list_item()
+            item += nodes.paragraph(text=f"{len(sel)} {label}: {counts}")
+            items += item
+        return [items]
 
 
 def _purge(app, env, docname):
@@ -268,6 +340,7 @@ def setup(app):
     app.add_config_value("dostudy_clean_scripts", True, "html")
     app.add_directive("rerun-viewer", RerunViewer)
     app.add_directive("claims-table", ClaimsTable)
+    app.add_directive("claims-summary", ClaimsSummary)
     app.connect("config-inited", _add_extra_path)
     app.connect("env-purge-doc", _purge)
     app.connect("env-merge-info", _merge)

@@ -1,4 +1,4 @@
-"""Tests of dostudy.studies.hdd.claims: the claims table."""
+"""Tests of dostudy.studies.hdd.claims: the claims table graded by stated rules."""
 
 import pandas as pd
 import pytest
@@ -10,16 +10,25 @@ REQUIRED = [
     "|W1^-1| at 10 Hz",
     "|W2^-1| cutoff (-3 dB)",
     "|W2^-1| at 100 kHz",
-    "outer-loop crossover of P_id C",
     "order of Q",
     "order of the DO",
     "u_Pin/d improved",
     "y/d improved",
-    "y/d slightly worse below 430 Hz",
+    "y/d slightly worse below the band",
     "accumulated PES improvement",
-    "gamma (LMI)",
-    "gamma: LMI confirmed by Riccati",
-    "conventional DO can destabilize the real loop (Section 2.1)",
+    "gamma of the LMI design",
+    "the disturbance is clearly reduced in the time response",
+    "a conventional DO does not guarantee stability",
+    "Q stabilizes the fictitious plant (the Q loop)",
+    "the stability guarantee covers the realized DO loop (every compensator)",
+    "compensator poles farther from the origin: a more stable DO",
+    "complex poles lose less margin than real poles (same -3 dB)",
+]
+CHECKS = [
+    "outer-loop crossover of P_id C",
+    "gamma: the LMI design against the Riccati reference",
+    "every loop internally stable (no DO, conventional, proposed)",
+    "Q(0) and the residual bound at DC",
 ]
 
 
@@ -30,30 +39,58 @@ def table():
 
 def test_columns_rows_no_nan(table):
     assert list(table.columns) == list(claims.COLUMNS)
+    kinds = dict(zip(table["claim"], table["kind"], strict=True))
     for c in REQUIRED:
-        assert c in set(table["claim"]), c
+        assert kinds.get(c) == "claim", c
+    for c in CHECKS:
+        assert kinds.get(c) == "check", c
     assert not table.isna().any().any()
-    assert set(table["status"]) <= set(claims.STATUSES)
-    assert (table["note"].str.len() > 0).all()
+    assert set(table.loc[table["kind"] == "claim", "status"]) <= set(claims.STATUSES)
+    assert set(table.loc[table["kind"] == "check", "status"]) <= set(claims.CHECK_STATUSES)
+    assert (table["note"].str.len() > 0).all() and (table["source"].str.len() > 0).all()
+    assert (table["rule"].str.len() > 0).all()
+    assert table["where"].str.startswith("notebooks/").all()
+    assert table["id"].is_unique
     for v in table["reproduced_value"]:
         assert "nan" not in v.lower() and "inf" not in v.lower()
 
 
-def test_known_reproduced_rows(table):
+def test_statuses_follow_the_rules_of_the_rows(table):
+    # every claim's status is what its rule gives: recomputed here from the rule text's thresholds
     st = dict(zip(table["claim"], table["status"], strict=True))
-    assert st["outer-loop crossover of P_id C"] == "reproduced"
-    assert st["order of Q"] == "reproduced"
+    assert st["order of Q"] == "reproduced" and st["order of the DO"] == "reproduced"
     assert st["|W1^-1| at 10 Hz"] == "reproduced"
+    # the default reference is the outer loop alone: the band starts at DC, 9 octaves below 500 Hz
+    assert st["u_Pin/d improved"] == "not reproduced"
+    # 61.8 % against 10.8 % is far beyond a factor 2: no longer "partly"
+    assert st["accumulated PES improvement"] == "not reproduced"
+    assert st["the stability guarantee covers the realized DO loop (every compensator)"] == "not reproduced"
+    assert all(table.loc[table["kind"] == "check", "status"] == "pass")
 
 
-def test_status_rules():
-    assert claims._status_db(-39.5, -40.0) == "reproduced"
-    assert claims._status_db(-38.0, -40.0) == "partly"
-    assert claims._status_db(-30.0, -40.0) == "not reproduced"
-    assert claims._status_band((480.0, 3100.0), (500.0, 3000.0)) == "reproduced"
-    assert claims._status_band((1.0, 1800.0), (500.0, 3000.0)) == "partly"
-    assert claims._status_band((5000.0, 9000.0), (500.0, 3000.0)) == "not reproduced"
-    assert claims._status_band(None, (500.0, 3000.0)) == "not reproduced"
+def test_rules():
+    assert claims.status_db(-39.5, -40.0) == "reproduced"
+    assert claims.status_db(-36.0, -40.0) == "partly"
+    assert claims.status_db(-30.0, -40.0) == "not reproduced"
+    assert claims.status_rel(10.3, 10.8) == "reproduced"
+    assert claims.status_rel(20.0, 10.8) == "partly"
+    assert claims.status_rel(61.8, 10.8) == "not reproduced"
+    assert claims.status_rel(-10.8, 10.8) == "not reproduced"
+    assert claims.status_band((480.0, 3100.0), (500.0, 3000.0)) == "reproduced"
+    assert claims.status_band((600.0, 3700.0), (500.0, 3000.0)) == "reproduced"  # within 2^(1/3)
+    assert claims.status_band((800.0, 3000.0), (500.0, 3000.0)) == "partly"
+    assert claims.status_band((1.0, 1800.0), (500.0, 3000.0)) == "not reproduced"
+    assert claims.status_band(None, (500.0, 3000.0)) == "not reproduced"
+    assert claims.status_exact(6, 6) == "reproduced" and claims.status_exact(7, 6) == "not reproduced"
+    assert claims.status_yes_no(True, True) == "reproduced"
+    assert claims.status_yes_no(False, True) == "not reproduced"
+
+
+def test_summary_counts(table):
+    s = claims.summary(table)
+    n = int((table["kind"] == "claim").sum())
+    assert s.startswith(f"{n} claims of the paper: reproduced ")
+    assert "checks of the study: pass" in s
 
 
 def test_write_claims_roundtrip(tmp_path):

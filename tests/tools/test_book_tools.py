@@ -279,6 +279,29 @@ def test_claims_table_renders_csv_or_warns(tmp_path):
     assert "has not been produced yet" in (out / "index.html").read_text()
 
 
+def test_claims_tables_split_by_kind_with_links_and_counts(tmp_path):
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "claims.csv").write_text(
+        "id,kind,source,claim,paper_value,reproduced_value,rule,status,note,where\n"
+        "C1,claim,Sec. 4,a band,1 kHz,1.1 kHz,r,reproduced,n,notebooks/05_x.html#sec-a\n"
+        "C2,claim,Fig. 9,b,yes,no,r,not reproduced,n,notebooks/05_x.html#sec-b\n"
+        "K1,check,ours,c,yes,yes,r,pass,n,notebooks/02_y.html\n"
+    )
+    text = ("T\n=\n\n.. claims-summary:: data/claims.csv\n\n"
+            ".. claims-table:: data/claims.csv\n   :kind: claim\n\n"
+            "S\n-\n\n.. claims-table:: data/claims.csv\n   :kind: check\n")
+    out, warnings = _sphinx_build(tmp_path, {"index.rst": text})
+    assert "WARNING" not in warnings, warnings
+    html = (out / "index.html").read_text()
+    tables = html.split("<table")[1:]
+    assert len(tables) == 2
+    assert "a band" in tables[0] and "K1" not in tables[0]
+    assert "K1" in tables[1] and "a band" not in tables[1]
+    assert 'href="notebooks/05_x.html#sec-a"' in tables[0]
+    assert "2 claims of the paper: reproduced 1, partly 0, not reproduced 1" in html
+    assert "1 checks of the study: pass 1, fail 0" in html
+
+
 def test_staged_viewer_problem(tmp_path):
     assert "not staged" in dostudy_book.staged_viewer_problem(tmp_path)
     _stage_fake_viewer(tmp_path, importlib.metadata.version("rerun-sdk"))

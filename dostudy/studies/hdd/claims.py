@@ -1,18 +1,34 @@
-"""The claims table: every quantitative statement of Section 4 against its reproduction.
+"""The claims table: every quantitative statement of the paper against its reproduction, graded by rules.
 
-One row per claim with columns ``claim, paper_value, reproduced_value, status, note``;
-``status`` is one of :data:`STATUSES`.  Values are strings with fixed rounding, so that the
-table is stable text (checked by nbval in the book).  Nothing is NaN: a quantity that cannot
-be computed is reported as such in ``reproduced_value`` with the reason in ``note``.
+Two kinds of rows (column ``kind``):
 
-Status rules (named constants below):
+* ``"claim"`` -- a statement of Kim & Suh (2020) (column ``source``: section, figure or
+  equation), graded with :data:`STATUSES` by the rule named in column ``rule``;
+* ``"check"`` -- an internal check or a design target the study meets by construction (the
+  960 Hz crossover is chosen, the Riccati cross-check is ours), graded with
+  :data:`CHECK_STATUSES`.  Checks are never counted as reproduced claims.
 
-* a level [dB]: reproduced within :data:`DB_TOL` dB, partly within :data:`DB_TOL_PARTLY`;
-* a frequency [Hz] or a percentage: reproduced within a relative :data:`REL_TOL`, partly
-  within :data:`REL_TOL_PARTLY` (percentages: same sign counts as partly);
-* a band [Hz]: reproduced when each edge is within a factor :data:`BAND_FACTOR` of the
-  paper's, partly when the bands overlap;
-* an integer (an order): exact.
+Every status comes from a rule function below, none is set by hand.  The rules:
+
+``rel``
+    reproduced when within :data:`REL_TOL` (5 %) of the paper's value; partly when within a
+    factor :data:`PARTLY_FACTOR` (2) and of the same sign; otherwise not reproduced.
+``db``
+    reproduced within :data:`DB_TOL` (1 dB); partly within :data:`DB_TOL_PARTLY` (6 dB, a
+    factor 2 in amplitude); otherwise not reproduced.
+``band``
+    reproduced when each edge is within one-third octave (a factor :data:`BAND_FACTOR` =
+    2^(1/3)) of the paper's edge; partly when each edge is within a factor 2; otherwise (or no
+    band) not reproduced.  (An overlap alone is no longer "partly": 1 Hz-1.82 kHz against
+    500 Hz-3 kHz has a lower edge 9 octaves off.)
+``exact``
+    reproduced when equal (an order).
+``yes/no``
+    a qualitative statement: reproduced when the measured answer is the paper's.
+
+Values are strings with fixed rounding (stable text for nbval); nothing is NaN.  Column
+``where`` is the book page and section that shows the computation (a path relative to the book
+root, rendered as a link on the claims page).
 """
 
 from __future__ import annotations
@@ -23,50 +39,113 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ...do.metric import nyquist_metrics, proposition_table
+from ...do.observer import do_controller
 from . import analyses as analysis
 from .analyses import response_hz
 from .config import CONFIG
 
 __all__ = [
     "STATUSES",
+    "CHECK_STATUSES",
+    "KINDS",
     "COLUMNS",
+    "RULES",
+    "REL_TOL",
+    "PARTLY_FACTOR",
     "DB_TOL",
     "DB_TOL_PARTLY",
-    "REL_TOL",
-    "REL_TOL_PARTLY",
     "BAND_FACTOR",
+    "status_rel",
+    "status_db",
+    "status_band",
+    "status_exact",
+    "status_yes_no",
     "claims_table",
+    "summary",
     "write_claims",
 ]
 
 STATUSES = ("reproduced", "partly", "not reproduced")
-COLUMNS = ("claim", "paper_value", "reproduced_value", "status", "note")
-#: Tolerances of the status rules.
-DB_TOL, DB_TOL_PARTLY = 1.0, 3.0
-REL_TOL, REL_TOL_PARTLY = 0.05, 0.25
-BAND_FACTOR = 1.25
+CHECK_STATUSES = ("pass", "fail")
+KINDS = ("claim", "check")
+COLUMNS = (
+    "id",
+    "kind",
+    "source",
+    "claim",
+    "paper_value",
+    "reproduced_value",
+    "rule",
+    "status",
+    "note",
+    "where",
+)
+#: Tolerances of the rules.
+REL_TOL = 0.05
+PARTLY_FACTOR = 2.0
+DB_TOL, DB_TOL_PARTLY = 1.0, 6.0
+BAND_FACTOR = 2.0 ** (1.0 / 3.0)
+#: The rule texts shown in column ``rule``.
+RULES = {
+    "rel": "within 5 % = reproduced; within a factor 2 (same sign) = partly; else not reproduced",
+    "db": "within 1 dB = reproduced; within 6 dB = partly; else not reproduced",
+    "band": "each edge within 1/3 octave = reproduced; each edge within a factor 2 = partly; "
+    "else not reproduced",
+    "exact": "equal = reproduced; else not reproduced",
+    "yes/no": "the measured answer is the paper's = reproduced; else not reproduced",
+}
+
+_P05 = "notebooks/05_hdd_application.html"
+_P02 = "notebooks/02_framework.html"
+_P04 = "notebooks/04_compensator_metric.html"
+_P01 = "notebooks/01_conventional_do.html"
 
 
-def _status_db(value: float, target: float) -> str:
+def status_rel(value: float, target: float) -> str:
+    """Rule ``rel`` (see the module docstring)."""
+    if not (math.isfinite(value) and math.isfinite(target)) or target == 0:
+        return STATUSES[2]
+    if abs(value / target - 1.0) <= REL_TOL:
+        return STATUSES[0]
+    ratio = value / target
+    if 1.0 / PARTLY_FACTOR <= ratio <= PARTLY_FACTOR:
+        return STATUSES[1]
+    return STATUSES[2]
+
+
+def status_db(value: float, target: float) -> str:
+    """Rule ``db``."""
     e = abs(value - target)
     return STATUSES[0] if e <= DB_TOL else STATUSES[1] if e <= DB_TOL_PARTLY else STATUSES[2]
 
 
-def _status_rel(value: float, target: float) -> str:
-    e = abs(value - target) / abs(target)
-    return STATUSES[0] if e <= REL_TOL else STATUSES[1] if e <= REL_TOL_PARTLY else STATUSES[2]
-
-
-def _status_band(band, target) -> str:
+def status_band(band, target) -> str:
+    """Rule ``band``: ``band`` and ``target`` are ``(lo, hi)`` [Hz]; ``band`` may be None."""
     if band is None:
         return STATUSES[2]
     lo, hi = band
     tlo, thi = target
-    if max(lo / tlo, tlo / lo) <= BAND_FACTOR and max(hi / thi, thi / hi) <= BAND_FACTOR:
+    worst = max(max(lo / tlo, tlo / lo), max(hi / thi, thi / hi))
+    if worst <= BAND_FACTOR * (1 + 1e-12):
         return STATUSES[0]
-    if min(hi, thi) > max(lo, tlo):
+    if worst <= 2.0:
         return STATUSES[1]
     return STATUSES[2]
+
+
+def status_exact(value, target) -> str:
+    """Rule ``exact``."""
+    return STATUSES[0] if value == target else STATUSES[2]
+
+
+def status_yes_no(measured: bool, paper: bool) -> str:
+    """Rule ``yes/no``."""
+    return STATUSES[0] if bool(measured) == bool(paper) else STATUSES[2]
+
+
+def _check(ok: bool) -> str:
+    return CHECK_STATUSES[0] if ok else CHECK_STATUSES[1]
 
 
 def _hz(f: float) -> str:
@@ -94,187 +173,390 @@ def _cutoff_hz(sys, level_db: float, f_lo: float, f_hi: float) -> float:
     return float(10 ** (math.log10(f[i]) + t * (math.log10(f[i + 1]) - math.log10(f[i]))))
 
 
-def _riccati_gamma(q_design) -> tuple[str, str]:
+def _riccati_gamma(q_design) -> tuple[float | None, str]:
     try:
         from ...synthesis import riccati
 
-        P = riccati.regularize(q_design.plant, 1e-4)
-        r = riccati.riccati_hinfsyn(P, 1, 1, timeout=30)
-        return f"{r.gamma:.3f}", "Riccati (slycot sb10ad) on the eq. (12) plant regularized with eps = 1e-4"
+        ref = riccati.riccati_reference(q_design.plant, eps_values=(1e-3, 1e-4, 1e-5), timeout=30)
+        return ref.gamma, (
+            f"verified Riccati sweep (slycot sb10ad, eps -> 0, every controller verified on the "
+            f"original plant): best at eps = {ref.eps:.0e}"
+        )
     except Exception as exc:  # noqa: BLE001 - optional reference: report why it is missing
-        return "not computed", f"Riccati reference unavailable: {type(exc).__name__}: {exc}"
+        return None, f"Riccati reference unavailable: {type(exc).__name__}: {exc}"
+
+
+def _fig9_rms(study) -> dict[str, float]:
+    tr = analysis.fig9_time_responses(study)
+    keep = tr["t_s"].to_numpy() >= 0.05
+    return {k: float(np.sqrt(np.mean(tr[f"u_Pin_{k}"].to_numpy()[keep] ** 2))) for k in study.loops}
+
+
+def _propositions(study) -> tuple[bool, bool, int, int, str]:
+    """Propositions 1 and 2 measured on the DO loop at its own crossover."""
+    m, qd = study.models, study.q_design
+
+    def do_loop(C):
+        return do_controller(qd, m.P_n, compensator=C).open_loop(m.P_id)
+
+    w_c = nyquist_metrics(study.proposed.open_loop(m.P_id)).margins.crossover_w
+    t = proposition_table(do_loop, w_c=w_c)
+    p1 = t[(t["group"] == "P1 distance") & (t["filter"] == "two real poles")].sort_values("tau_rad_s")
+    p1_ok = bool(np.all(np.diff(p1["pm_deg"].to_numpy()) > 0))
+    p2 = t[t["group"] == "P2 same -3 dB"]
+    real_pm = float(p2[p2["filter"] == "two real poles"]["pm_deg"].iloc[0])
+    complex_pm = p2[p2["filter"] != "two real poles"]["pm_deg"].to_numpy()
+    p2_ok = bool(np.all(complex_pm > real_pm))
+    n_better = int(np.sum(complex_pm > real_pm))
+    txt = (
+        f"P1: PM {', '.join(f'{v:.1f}' for v in p1['pm_deg'])} deg for tau = "
+        f"{', '.join(f'{v / w_c:.0f}' for v in p1['tau_rad_s'])} x w_c; "
+        f"P2 (same -3 dB): PM {', '.join(f'{v:.1f}' for v in complex_pm)} deg (complex) vs "
+        f"{real_pm:.1f} deg (real)"
+    )
+    return p1_ok, p2_ok, n_better, len(complex_pm), txt
 
 
 def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretation) -> pd.DataFrame:
-    """Every quantitative claim of Section 4 and its reproduction under one interpretation.
+    """Every claim of the paper and every check of the study, graded by the rules of the module.
 
     Parameters
     ----------
     pes_duration_s : float
         Length of the random-disturbance simulation [s] for the accumulated PES.
     **interpretation
-        Options of :class:`dostudy.studies.hdd.interpretation.Interpretation` (defaults documented there).
+        Options of :class:`dostudy.studies.hdd.interpretation.Interpretation` (defaults there).
 
     Returns
     -------
     pandas.DataFrame
-        Columns :data:`COLUMNS`, one row per claim, string values, no NaN.
+        Columns :data:`COLUMNS`, one row per claim or check, string values, no NaN.
     """
     h = analysis.headline_figures(pes_duration_s=pes_duration_s, **interpretation)
     study = analysis.build_study(**interpretation)
     it = study.interpretation
+    ref = "none" if it.reference == "no_do" else "conventional"
     ref_txt = (
         "no DO (outer loop alone)"
         if it.reference == "no_do"
-        else (
-            f"the conventional DO (Butterworth Q, {_hz(study.baseline_bandwidth_hz)}, "
-            f"rule {it.baseline_rule})"
-        )
+        else f"the conventional DO (Butterworth Q, {_hz(study.baseline_bandwidth_hz)}, "
+        f"rule {it.baseline_rule})"
     )
     tag = f"[{it.label()}]"
     W1inv = 1 / study.W1
     W2inv = 1 / study.W2
     rows = []
 
-    def add(claim, paper, value, status, note):
-        rows.append(dict(claim=claim, paper_value=paper, reproduced_value=value, status=status, note=note))
+    def add(kind, source, claim, paper, value, rule, status, note, where):
+        rows.append(
+            dict(
+                id=f"{'C' if kind == 'claim' else 'K'}{sum(r['kind'] == kind for r in rows) + 1}",
+                kind=kind,
+                source=source,
+                claim=claim,
+                paper_value=paper,
+                reproduced_value=value,
+                rule=rule,
+                status=status,
+                note=note,
+                where=where,
+            )
+        )
 
+    # ---- the weights (Figure 6)
     v = _db_at(W1inv, 10.0)
-    add("|W1^-1| at 10 Hz", "-40 dB", f"{v:.2f} dB", _status_db(v, -40.0), "eq. (2) with Table 2")
+    add(
+        "claim",
+        "Sec. 4, Fig. 6",
+        "|W1^-1| at 10 Hz",
+        "-40 dB",
+        f"{v:.2f} dB",
+        RULES["db"],
+        status_db(v, -40.0),
+        "eq. (2) with Table 2",
+        f"{_P02}#the-weights-eq-2-table-2-figure-6",
+    )
     c = _cutoff_hz(W1inv, -3.0, 10.0, 1e5)
     add(
+        "claim",
+        "Sec. 4, Fig. 6",
         "|W1^-1| cutoff (-3 dB)",
         "1 kHz",
         _hz(c),
-        _status_rel(c, 1000.0),
-        "cutoff read as the -3 dB point below the 0 dB high-frequency level",
+        RULES["rel"],
+        status_rel(c, 1000.0),
+        "read as the -3 dB point below the 0 dB high-frequency level; the paper's 1 kHz is omega_B* of "
+        "Table 2 (the other reading)",
+        f"{_P02}#the-weights-eq-2-table-2-figure-6",
     )
     c = _cutoff_hz(W2inv, -3.0, 10.0, 1e5)
     add(
+        "claim",
+        "Sec. 4, Fig. 6",
         "|W2^-1| cutoff (-3 dB)",
         "approx. 500 Hz",
         _hz(c),
-        _status_rel(c, 500.0),
-        "cutoff read as the -3 dB point below the 0 dB low-frequency level; omega_B* = 7 kHz in Table 2",
+        RULES["rel"],
+        status_rel(c, 500.0),
+        "read as the -3 dB point below the 0 dB low-frequency level; omega_B* = 7 kHz",
+        f"{_P02}#the-weights-eq-2-table-2-figure-6",
     )
     v = _db_at(W2inv, 1.0e5)
     add(
+        "claim",
+        "Sec. 4, Fig. 6",
         "|W2^-1| at 100 kHz",
         "-40 dB",
         f"{v:.2f} dB",
-        _status_db(v, -40.0),
+        RULES["db"],
+        status_db(v, -40.0),
         "the asymptote M = -40 dB is only approached at 100 kHz",
+        f"{_P02}#the-weights-eq-2-table-2-figure-6",
     )
+    # ---- the Q filter
     add(
-        "outer-loop crossover of P_id C",
-        "960 Hz",
-        f"{h['crossover_hz']:.1f} Hz",
-        _status_rel(h["crossover_hz"], 960.0),
-        f"design choice (K, L not given): pole placement, regulator zeta {study.outer.regulator_zeta:g} at "
-        f"{study.outer.regulator_wn_hz:.1f} Hz, estimator {study.outer.estimator_ratio:g}x faster; "
-        f"GM {h['gm_db']:.2f} dB, "
-        f"PM {h['pm_deg']:.2f} deg",
-    )
-    add(
-        "order of Q",
-        "6",
-        str(h["q_order"]),
-        STATUSES[0] if h["q_order"] == 6 else STATUSES[2],
-        "O(Q) = O(W1) + O(W2) + O(P_r) = 2 + 2 + 2",
-    )
-    add(
-        "order of the DO",
-        "8",
-        str(h["do_order"]),
-        STATUSES[0] if h["do_order"] == 8 else STATUSES[2],
-        "O(DO) = O(Q) + O(P_n); states of the realized C_DO (eq. 21)",
-    )
-    add(
-        "gamma (LMI)",
-        "1 (text: 'in general')",
+        "claim",
+        "Sec. 4 (text after Fig. 6)",
+        "gamma of the LMI design",
+        "1 ('in general')",
         f"{h['gamma']:.3f}",
-        STATUSES[0] if abs(h["gamma"] - 1.0) <= REL_TOL else STATUSES[2],
-        "verified H-infinity norm of the weighted closed loop; with gamma > 1 the guaranteed residual "
-        "is gamma/|W1|, not 1/|W1|",
+        RULES["rel"],
+        status_rel(h["gamma"], 1.0),
+        "verified H-infinity norm of the weighted closed loop of eq. (12); with gamma > 1 the guaranteed "
+        "residual is gamma/|W1|, not 1/|W1|",
+        f"{_P02}#lmi-synthesis-of-q-eq-13",
     )
-    g_r, n_r = _riccati_gamma(study.q_design)
-    if g_r == "not computed":
-        st_r = STATUSES[2]
-    else:
-        st_r = _status_rel(float(g_r), h["gamma"])
-    add(
-        "gamma: LMI confirmed by Riccati",
-        f"LMI gamma (here {h['gamma']:.3f})",
-        g_r,
-        st_r,
-        n_r + "; the paper gives no Riccati value, the row checks the LMI optimum independently",
-    )
-    # residual disturbance at 10 Hz: |w - u_Q| / |w| of the Q loop (Section 2.3)
     from ...synthesis.design import closed_loop_maps
 
     E, _ = closed_loop_maps(study.q_design.fictitious_plant, study.q_design.Q)
     res = 10 ** (_db_at(E, 10.0) / 20)
     add(
+        "claim",
+        "Sec. 4 (text after Fig. 6)",
         "|d - d~| / |d| at 10 Hz",
         "0.01",
         f"{res:.4f}",
-        _status_rel(res, 0.01),
+        RULES["rel"],
+        status_rel(res, 0.01),
         "map w -> w - u_Q = (1-Q)/(1-Q+QP) of the designed Q at 10 Hz",
+        f"{_P02}#what-the-norm-guarantees-gamma-w-1-not-1-w-1",
     )
     add(
-        "all loops internally stable",
-        "yes (Theorem 1)",
-        "yes" if h["stable"] else "no",
-        STATUSES[0] if h["stable"] else STATUSES[2],
-        f"poles of the full interconnections (no DO, conventional, proposed) {tag}",
+        "claim",
+        "Sec. 5.2",
+        "order of Q",
+        "6",
+        str(h["q_order"]),
+        RULES["exact"],
+        status_exact(h["q_order"], 6),
+        "O(Q) = O(W1) + O(W2) + O(P_r) = 2 + 2 + 2",
+        f"{_P02}#lmi-synthesis-of-q-eq-13",
     )
     add(
-        "conventional DO can destabilize the real loop (Section 2.1)",
-        "yes (trial and error, no guarantee)",
-        f"yes, above a Q bandwidth of {h['stability_limit_hz']:.0f} Hz",
-        STATUSES[0],
+        "claim",
+        "Sec. 5.2",
+        "order of the DO",
+        "8",
+        str(h["do_order"]),
+        RULES["exact"],
+        status_exact(h["do_order"], 8),
+        "O(DO) = O(Q) + O(P_n); states of the realized C_DO (eq. 21)",
+        f"{_P05}#the-design",
+    )
+    # ---- stability: Theorem 1 and its scope, the conventional DO
+    th = study.q_design.theorem1
+    add(
+        "claim",
+        "Theorem 1, Sec. 2.3",
+        "Q stabilizes the fictitious plant (the Q loop)",
+        "yes",
+        "yes" if th.stable else "no",
+        RULES["yes/no"],
+        status_yes_no(th.stable, True),
+        f"closed-loop spectral abscissa of the loop of eq. (11) {th.spectral_abscissa:.1f} rad/s",
+        f"{_P02}#theorem-1-q-stabilizes-the-fictitious-plant",
+    )
+    grid = study.compensator.landscape
+    grid = grid[grid["stage"] == "grid"]
+    n_bad = int((~grid["stable"].astype(bool)).sum())
+    add(
+        "claim",
+        "Abstract, Sec. 3",
+        "the stability guarantee covers the realized DO loop (every compensator)",
+        "yes (a stability-guaranteed design)",
+        f"no: {n_bad} of {len(grid)} grid compensators destabilize it",
+        RULES["yes/no"],
+        status_yes_no(n_bad == 0, True),
+        f"Theorem 1 covers the loop of Q and P = P_id/P_n; the realized DO adds the compensator of eq. (20), "
+        f"whose stability the eq. (23) search checks candidate by candidate "
+        f"(the {it.metric_loop} loop) {tag}",
+        f"{_P04}#the-m-landscape-over-tau-zeta",
+    )
+    lim = h["stability_limit_hz"]
+    add(
+        "claim",
+        "Sec. 2.1, Abstract",
+        "a conventional DO does not guarantee stability",
+        "yes",
+        f"yes, unstable above a Q bandwidth of {lim:.0f} Hz" if math.isfinite(lim) else "no",
+        RULES["yes/no"],
+        status_yes_no(math.isfinite(lim), True),
         "bisection on the Butterworth Q bandwidth with P_id and the outer controller C (bracket 0.01 %)",
+        f"{_P01}#trial-and-error-raising-the-q-bandwidth-destabilizes-the-real-loop",
+    )
+    p1_ok, p2_ok, n_better, n_complex, p_txt = _propositions(study)
+    add(
+        "claim",
+        "Proposition 1, Sec. 3.2",
+        "compensator poles farther from the origin: a more stable DO",
+        "yes",
+        "yes" if p1_ok else "no",
+        RULES["yes/no"],
+        status_yes_no(p1_ok, True),
+        f"phase margin of the DO loop, two real poles at tau = k w_c; {p_txt}",
+        f"{_P04}#propositions-1-and-2-on-the-hdd-do-loop",
     )
     add(
+        "claim",
+        "Proposition 2, Sec. 3.2",
+        "complex poles lose less margin than real poles (same -3 dB)",
+        "yes",
+        "yes" if p2_ok else f"no: {n_better} of {n_complex} complex pairs lose less",
+        RULES["yes/no"],
+        status_yes_no(p2_ok, True),
+        p_txt,
+        f"{_P04}#propositions-1-and-2-on-the-hdd-do-loop",
+    )
+    # ---- the headline comparison (Figures 8-11)
+    add(
+        "claim",
+        "Sec. 4, Fig. 8",
         "u_Pin/d improved",
         "500 Hz - 3 kHz",
         _band(h["S_band_hz"]),
-        _status_band(h["S_band_hz"], CONFIG.paper_S_band_hz),
+        RULES["band"],
+        status_band(h["S_band_hz"], CONFIG.paper_S_band_hz),
         f"|u_Pin/d| of the proposed DO below that of {ref_txt}; all bands: "
         f"{'; '.join(_band(b) for b in h['S_bands_hz']) or 'none'} {tag}",
+        f"{_P05}#sensitivity-u-p-in-d-figure-8",
     )
     add(
+        "claim",
+        "Sec. 4, Fig. 10",
         "y/d improved",
         "430 Hz - 3 kHz",
         _band(h["T_band_hz"]),
-        _status_band(h["T_band_hz"], CONFIG.paper_T_band_hz),
+        RULES["band"],
+        status_band(h["T_band_hz"], CONFIG.paper_T_band_hz),
         f"against {ref_txt}; y = P_id u_Pin, so the ratio of y/d between two designs equals that of u_Pin/d "
-        "and the two bands cannot differ (the paper's 500 Hz vs 430 Hz edges are mutually inconsistent) "
-        f"{tag}",
+        f"and the two bands cannot differ (the paper's 500 Hz and 430 Hz edges are mutually "
+        f"inconsistent) {tag}",
+        f"{_P05}#torque-transfer-y-d-figure-10",
     )
-    worse = h["T_worse_below_hz"]
-    deg = h["T_max_degradation_db"]
+    worse, deg = h["T_worse_below_hz"], h["T_max_degradation_db"]
     add(
-        "y/d slightly worse below 430 Hz",
+        "claim",
+        "Sec. 4, Fig. 10",
+        "y/d slightly worse below the band",
         "yes (small)",
         f"yes, up to {deg:.2f} dB" if worse else "no",
-        (STATUSES[0] if deg <= 3.0 else STATUSES[1]) if worse else STATUSES[2],
+        RULES["yes/no"],
+        status_yes_no(worse, True),
         f"largest |y/d| ratio (proposed / {it.reference}) below the low band edge {tag}",
+        f"{_P05}#torque-transfer-y-d-figure-10",
+    )
+    rms = _fig9_rms(study)
+    ratio = rms["proposed"] / rms[ref]
+    add(
+        "claim",
+        "Sec. 4, Fig. 9",
+        "the disturbance is clearly reduced in the time response",
+        "yes",
+        f"u_Pin RMS {rms['proposed']:.4f} A vs {rms[ref]:.4f} A ({100 * (ratio - 1):+.1f} %)",
+        RULES["yes/no"],
+        status_yes_no(ratio < 1.0, True),
+        f"RMS of u_Pin over t >= 50 ms for d(t) of eq. (29), first-order-hold simulation, against {ref_txt}",
+        f"{_P05}#time-response-to-d-t-figure-9",
     )
     p = h["pes_improvement_pct"]
-    st = _status_rel(p, 10.8)
-    if st == STATUSES[2] and p > 0:
-        st = STATUSES[1]
     add(
+        "claim",
+        "Abstract, Sec. 4, Fig. 11",
         "accumulated PES improvement",
         "10.8 %",
         f"{p:.1f} %",
-        st,
-        f"{it.disturbance} disturbance, accumulation = {it.accumulation}, against {ref_txt}; "
-        f"exact frequency-domain value {h['pes_improvement_analytic_pct']:.1f} % {tag}",
+        RULES["rel"],
+        status_rel(p, 10.8),
+        f"{it.disturbance} simulated disturbance, accumulation = {it.accumulation}, against {ref_txt}; exact "
+        f"value {h['pes_improvement_analytic_pct']:.1f} %. The paper's Figure 11 is a measured PSD (an HDD "
+        f"with its real disturbances); this one is simulated with a stated spectrum {tag}",
+        f"{_P05}#random-disturbances-pes-spectrum-and-accumulated-pes-figure-11",
     )
-    df = pd.DataFrame(rows, columns=list(COLUMNS))
-    return df
+    # ---- checks: design targets met by construction, internal cross-checks
+    add(
+        "check",
+        "Sec. 4, Fig. 5 (design target)",
+        "outer-loop crossover of P_id C",
+        "960 Hz",
+        f"{h['crossover_hz']:.1f} Hz",
+        "design target: within 0.1 %",
+        _check(abs(h["crossover_hz"] / 960.0 - 1) <= 1e-3),
+        f"chosen by the study (K, L not given): pole placement, regulator zeta "
+        f"{study.outer.regulator_zeta:g} at "
+        f"{study.outer.regulator_wn_hz:.1f} Hz, estimator {study.outer.estimator_ratio:g}x faster; "
+        f"GM {h['gm_db']:.2f} dB, PM {h['pm_deg']:.2f} deg",
+        f"{_P01}#the-outer-loop-eq-28-figure-5",
+    )
+    g_r, n_r = _riccati_gamma(study.q_design)
+    add(
+        "check",
+        "ours (not in the paper)",
+        "gamma: the LMI design against the Riccati reference",
+        "LMI gamma within 0.25 % above the verified optimum",
+        "not computed"
+        if g_r is None
+        else f"{h['gamma']:.4f} vs {g_r:.4f} ({100 * (h['gamma'] / g_r - 1):+.2f} %)",
+        "check: 0 <= gamma / gamma_ref - 1 <= 0.25 %",
+        _check(g_r is not None and -1e-4 <= h["gamma"] / g_r - 1 <= 2.5e-3),
+        n_r,
+        f"{_P02}#lmi-against-riccati",
+    )
+    add(
+        "check",
+        "ours",
+        "every loop internally stable (no DO, conventional, proposed)",
+        "yes",
+        "yes" if h["stable"] else "no",
+        "check: all poles of the full interconnections in Re < 0",
+        _check(h["stable"]),
+        f"poles of the three servo loops, hidden modes included {tag}",
+        f"{_P05}#internal-stability-of-every-loop",
+    )
+    q0 = float(np.real(response_hz(study.q_design.Q, [0.0])[0]))
+    e0 = abs(float(np.real(response_hz(E, [0.0])[0])))
+    w1inv0 = abs(float(np.real(response_hz(W1inv, [0.0])[0])))
+    add(
+        "check",
+        "eq. (12) at DC",
+        "Q(0) and the residual bound at DC",
+        "|1 - Q| small at DC: |E(0)| <= gamma |W1^-1(0)|",
+        f"Q(0) = {q0:.4f}, |E(0)| = {e0:.4f} <= {h['gamma'] * w1inv0:.4f}",
+        "check: the bound of eq. (12) at w = 0",
+        _check(e0 <= h["gamma"] * w1inv0 * (1 + 1e-6)),
+        "the H-infinity Q has no unit DC gain: it rejects a constant disturbance only to the depth "
+        "W1 asks for",
+        f"{_P05}#sensitivity-u-p-in-d-figure-8",
+    )
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def summary(table: pd.DataFrame) -> str:
+    """One line: the counts of claims by status and of checks by status."""
+    claims = table[table["kind"] == "claim"]
+    checks = table[table["kind"] == "check"]
+    c = ", ".join(f"{s} {int((claims['status'] == s).sum())}" for s in STATUSES)
+    k = ", ".join(f"{s} {int((checks['status'] == s).sum())}" for s in CHECK_STATUSES)
+    return f"{len(claims)} claims of the paper: {c}; {len(checks)} checks of the study: {k}"
 
 
 def write_claims(path: str | Path, **kw) -> Path:
