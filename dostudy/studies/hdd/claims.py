@@ -86,14 +86,13 @@ REL_TOL = 0.05
 PARTLY_FACTOR = 2.0
 DB_TOL, DB_TOL_PARTLY = 1.0, 6.0
 BAND_FACTOR = 2.0 ** (1.0 / 3.0)
-#: The rule texts shown in column ``rule``.
+#: The rules as named in column ``rule`` (each defined in the module docstring and on the claims page).
 RULES = {
-    "rel": "within 5 % = reproduced; within a factor 2 (same sign) = partly; else not reproduced",
-    "db": "within 1 dB = reproduced; within 6 dB = partly; else not reproduced",
-    "band": "each edge within 1/3 octave = reproduced; each edge within a factor 2 = partly; "
-    "else not reproduced",
-    "exact": "equal = reproduced; else not reproduced",
-    "yes/no": "the measured answer is the paper's = reproduced; else not reproduced",
+    "rel": "5 % / factor 2",
+    "db": "1 dB / 6 dB",
+    "band": "1/3 octave / factor 2",
+    "exact": "exact",
+    "yes/no": "yes/no",
 }
 
 _P05 = "notebooks/05_hdd_application.html"
@@ -499,7 +498,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "outer-loop crossover of P_id C",
         "960 Hz",
         f"{h['crossover_hz']:.1f} Hz",
-        "design target: within 0.1 %",
+        "check: 0.1 %",
         _check(abs(h["crossover_hz"] / 960.0 - 1) <= 1e-3),
         f"chosen by the study (K, L not given): pole placement, regulator zeta "
         f"{study.outer.regulator_zeta:g} at "
@@ -516,7 +515,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "not computed"
         if g_r is None
         else f"{h['gamma']:.4f} vs {g_r:.4f} ({100 * (h['gamma'] / g_r - 1):+.2f} %)",
-        "check: 0 <= gamma / gamma_ref - 1 <= 0.25 %",
+        "check: 0 to +0.25 %",
         _check(g_r is not None and -1e-4 <= h["gamma"] / g_r - 1 <= 2.5e-3),
         n_r,
         f"{_P02}#lmi-against-riccati",
@@ -527,7 +526,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "every loop internally stable (no DO, conventional, proposed)",
         "yes",
         "yes" if h["stable"] else "no",
-        "check: all poles of the full interconnections in Re < 0",
+        "check: Re(poles) < 0",
         _check(h["stable"]),
         f"poles of the three servo loops, hidden modes included {tag}",
         f"{_P05}#internal-stability-of-every-loop",
@@ -541,7 +540,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "Q(0) and the residual bound at DC",
         "|1 - Q| small at DC: |E(0)| <= gamma |W1^-1(0)|",
         f"Q(0) = {q0:.4f}, |E(0)| = {e0:.4f} <= {h['gamma'] * w1inv0:.4f}",
-        "check: the bound of eq. (12) at w = 0",
+        "check: eq. (12) bound",
         _check(e0 <= h["gamma"] * w1inv0 * (1 + 1e-6)),
         "the H-infinity Q has no unit DC gain: it rejects a constant disturbance only to the depth "
         "W1 asks for",
