@@ -8,7 +8,7 @@ export OMP_NUM_THREADS := 1
 export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book test env lint bench clean study viewer book-html book-check nbval
+.PHONY: book test env lint bench clean study viewer book-html book-check nbval mutate
 
 JB := $(VENV)/bin/jupyter-book
 CHROMIUM := /usr/bin/chromium
@@ -23,14 +23,14 @@ $(STAMP): environment.txt pyproject.toml
 	$(PY) -m pip install --quiet -r environment.txt
 	@touch $(STAMP)
 
-test: $(STAMP)
+test: $(STAMP) $(CHROMIUM)
 	@echo "==> lint"
 	$(VENV)/bin/ruff check .
 	@# nbval first: executing the notebooks writes book/recordings/*.rrd, which
 	@# tests/test_study_recordings.py then reads back and checks against the library
 	@$(MAKE) --no-print-directory nbval
 	@echo "==> unit and property tests"
-	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q tests
+	HYPOTHESIS_PROFILE=ci DOSTUDY_REQUIRE_BROWSER=1 $(PY) -m pytest -q tests
 	@echo "==> doctests (the Examples section of every public entry point)"
 	$(PY) -m pytest -q -p no:cacheprovider --doctest-modules dostudy
 	@$(MAKE) --no-print-directory book-html book-check
@@ -45,6 +45,28 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/synthesis_bench.py
+
+# Mutation testing of the core modules (not part of `test` / CI; configured in pyproject.toml
+# [tool.mutmut]), one worker so that a core stays free. MUTATE_SAMPLE picks a reproducible sample
+# (default: all mutants; K = every K-th mutant of each file; 'GLOB=K,...' per file, see
+# benchmarks/mutation_summary.py), MUTANTS='dostudy.lti.*' narrows it to a glob of mutant names.
+# Only mutants without a result are run (delete mutants/ for a fresh run). The summary goes to
+# data/benchmarks/mutation.{csv,md}; survivor notes: benchmarks/mutation_notes.toml.
+MUTATE_SAMPLE ?= 1
+MUTATE_OFFSET ?= 0
+MUTANTS ?=
+MUTATE_SUMMARY = $(PY) benchmarks/mutation_summary.py
+mutate: $(STAMP)
+	$(MUTATE_SUMMARY) generate
+	@start=$$(date +%s); wall=""; \
+	names=$$($(MUTATE_SUMMARY) sample '$(MUTATE_SAMPLE)' --offset $(MUTATE_OFFSET) --only '$(MUTANTS)' --pending); \
+	if [ -n "$$names" ] || [ '$(MUTATE_SAMPLE)' = 1 ]; then \
+	  echo "==> mutmut run --max-children 1 ($$(echo $$names | wc -w) named mutants; 0 = all pending)"; \
+	  HYPOTHESIS_PROFILE=ci $(VENV)/bin/mutmut run --max-children 1 $$names; \
+	  wall="--wall-seconds $$(( $$(date +%s) - start ))"; \
+	else echo "==> every sampled mutant has a result"; fi; \
+	$(MUTATE_SUMMARY) summary --sample '$(MUTATE_SAMPLE)' --offset $(MUTATE_OFFSET) --only '$(MUTANTS)' $$wall \
+	  --command "make mutate MUTATE_SAMPLE='$(MUTATE_SAMPLE)' MUTATE_OFFSET=$(MUTATE_OFFSET) MUTANTS='$(MUTANTS)'"
 
 # Run the study, then render it: env -> notebooks (in _toc.yml order, in place, writing
 # book/recordings/*.rrd) -> staged Rerun viewer -> jupyter-book build with zero warnings.

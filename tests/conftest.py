@@ -17,6 +17,8 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
+from tests.scopes import SESSION  # noqa: E402 (needs the repository root on sys.path)
+
 settings.register_profile(
     "ci",
     derandomize=True,
@@ -26,10 +28,20 @@ settings.register_profile(
     print_blob=True,
 )
 settings.register_profile("dev", deadline=None, max_examples=25)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+# mutmut's stats pass (``make mutate``) gives the shared fixtures function scope (tests/scopes.py)
+settings.register_profile(
+    "mutmut-stats",
+    parent=settings.get_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev")),
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+settings.load_profile(
+    "mutmut-stats"
+    if os.environ.get("MUTANT_UNDER_TEST") == "stats"
+    else os.environ.get("HYPOTHESIS_PROFILE", "dev")
+)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope=SESSION)
 def hdd_plant():
     """The HDD generalized plant of eq. (12): P = P_id P_n^-1 (= P_r) with Table 2 weights."""
     from dostudy.models import hdd_models, table2_weights
@@ -38,3 +50,23 @@ def hdd_plant():
     m = hdd_models()
     W1, W2 = table2_weights()
     return generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under ``mutmut run`` only (``make mutate``): fastest tests first, from mutmut's own timings.
+
+    mutmut runs each mutant with ``pytest -x`` on the tests that cover the mutated function,
+    in no particular order; running the cheap ones first lets a killed mutant stop after
+    seconds instead of after the 20 s property tests. mutmut runs pytest inside ``mutants/``,
+    where ``mutmut-stats.json`` holds the duration of every test (new tests, not yet timed,
+    run first). Outside mutmut the order is untouched.
+    """
+    if "MUTANT_UNDER_TEST" not in os.environ:
+        return
+    stats = Path("mutmut-stats.json")
+    if not stats.exists():
+        return
+    import json
+
+    duration = json.loads(stats.read_text()).get("duration_by_test", {})
+    items.sort(key=lambda item: duration.get(item.nodeid, 0.0))

@@ -24,6 +24,7 @@ from dostudy.synthesis.lmi.ladder import design_schedule
 from dostudy.synthesis.lmi.stages import design_solve, minimize_gamma, partition, reconstruct, scale, verify
 from dostudy.synthesis.loop_shift import shift_controller, unshift_controller
 from dostudy.synthesis.plant import GeneralizedPlant, generalized_plant
+from tests.scopes import MODULE
 
 # the closed loop u = K y of the original plant (the lmi module's closed_loop is now GeneralizedPlant.lft)
 closed_loop = GeneralizedPlant.lft
@@ -32,7 +33,7 @@ closed_loop = GeneralizedPlant.lft
 HINF_RTOL = 5e-6
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd_result(hdd_plant):
     return hinfsyn_lmi(hdd_plant)
 

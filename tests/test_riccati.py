@@ -23,6 +23,7 @@ from dostudy.errors import (
 )
 from dostudy.lti.hinfnorm import hinf_norm, is_hurwitz
 from dostudy.synthesis.riccati import regularize, riccati_hinfsyn, riccati_reference
+from tests.scopes import MODULE
 
 pytestmark = pytest.mark.filterwarnings("ignore:connect:FutureWarning")  # inside control.augw
 
@@ -31,7 +32,7 @@ riccati = pytest.mark.riccati
 needs_slycot = pytest.mark.skipif(not HAVE_SLYCOT, reason="slycot not installed")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd_reference(hdd_plant):
     return riccati_reference(hdd_plant)
 

@@ -105,3 +105,52 @@ def test_bandwidth_closed_forms():
 def test_compensator_spec_bandwidth_identity_error():
     with pytest.raises(InvalidParameterError):
         CompensatorSpec().bandwidth()
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+def test_poles_and_state_space_of_each_spec():
+    import control
+
+    spec = CompensatorSpec(real_poles=(2.0, 50.0), complex_poles=((10.0, 0.6),))
+    # poles: -tau for each real pole, tau (-zeta +- j sqrt(1 - zeta^2)) for a pair
+    expected = [-2.0, -50.0, 10.0 * complex(-0.6, 0.8), 10.0 * complex(-0.6, -0.8)]
+    assert spec.poles().dtype == complex
+    assert_allclose(np.sort_complex(spec.poles()), np.sort_complex(expected), rtol=1e-12)
+    ss = spec.state_space()
+    assert ss.nstates == 4
+    assert_allclose(np.sort_complex(np.linalg.eigvals(ss.A)), np.sort_complex(expected), rtol=1e-12)
+    assert_allclose(fr(ss, W), spec.frequency_response(W), rtol=1e-10, atol=1e-14)
+    assert_allclose(fr(spec.transfer_function(), W), spec.frequency_response(W), rtol=1e-10, atol=1e-14)
+    # the identity spec (relative degree 0): a static unit gain, no pole
+    ident = CompensatorSpec()
+    assert ident.poles().size == 0 and ident.poles().dtype == complex
+    s0 = ident.state_space()
+    assert isinstance(s0, control.StateSpace) and s0.nstates == 0
+    assert_allclose(np.asarray(s0.D), [[1.0]], atol=0)
+    assert_allclose(ident.frequency_response(np.array([0, 1, 10])), [1.0, 1.0, 1.0], atol=0)
+
+
+def test_compensator_checks_name_their_argument():
+    with pytest.raises(InvalidParameterError, match="identity compensator \\(no pole\\) has no -3 dB"):
+        CompensatorSpec().bandwidth()
+    with pytest.raises(InvalidParameterError, match="relative_degree"):
+        compensator_structure(1.5)
+    with pytest.raises(InvalidParameterError, match="n must be an integer >= 1"):
+        equal_bandwidth_real_tau(100.0, 0)
+    with pytest.raises(InvalidParameterError, match="w_b"):
+        equal_bandwidth_complex_tau(-1.0, 0.5)
+    with pytest.raises(InvalidParameterError, match="zeta"):
+        equal_bandwidth_complex_tau(100.0, 0.0)
+
+
+def test_spec_normalizes_its_poles_and_counts_its_parameters():
+    spec = CompensatorSpec(real_poles=[2, 3.5], complex_poles=[(10, 0.5)])
+    assert spec.real_poles == (2.0, 3.5) and isinstance(spec.real_poles, tuple)
+    assert spec.complex_poles == ((10.0, 0.5),)
+    with pytest.raises(InvalidParameterError, match=r"real_poles\[1\] \(tau, rad/s\)"):
+        CompensatorSpec(real_poles=(2.0, -1.0))
+    counts = r"structure \(p=1, q=1\) needs 2 taus and 1 zetas, got 1 and 1"
+    with pytest.raises(InvalidParameterError, match=counts):
+        CompensatorSpec.from_parameters((1, 1), [10.0], [0.5])

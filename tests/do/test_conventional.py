@@ -11,6 +11,7 @@ from dostudy.do import DisturbanceObserver, allpass_inverse, conventional_do, lo
 from dostudy.errors import ImaginaryAxisError, InvalidParameterError, ModelError
 from dostudy.lti import freqresp
 from dostudy.models import ModelType, hdd_models
+from tests.scopes import MODULE
 
 
 def fhz(sys, f_hz):
@@ -22,7 +23,7 @@ def column(sys: control.StateSpace, j: int) -> control.StateSpace:
     return control.ss(sys.A, sys.B[:, j : j + 1], sys.C, sys.D[:, j : j + 1])
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd():
     return hdd_models()
 
@@ -89,3 +90,24 @@ def test_conventional_do_bad_input(hdd):
         lowpass_q(10.0, 2, family="chebyshev")
     with pytest.raises(InvalidParameterError, match="damping"):
         lowpass_q(10.0, 3, damping=0.5)
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+def test_conventional_do_with_a_damping_and_its_parts(hdd):
+    # the damping reaches Q: Q = wq^2 / (s^2 + 2 zeta wq s + wq^2) with zeta = 0.3
+    do = conventional_do(hdd.P_n, bandwidth_hz=800.0, damping=0.3)
+    wq = 2 * math.pi * 800.0
+    f = np.logspace(1, 5, 40)
+    s = 2j * math.pi * f
+    q = wq**2 / (s**2 + 0.6 * wq * s + wq**2)
+    assert_allclose(fhz(do.Q, f), q, rtol=1e-10, atol=0)
+    assert_allclose(fhz(do.C_DO, f), q / (1 - q) / fhz(hdd.P_n, f), rtol=1e-8, atol=0)
+    assert do.design_value("damping") == 0.3
+    # the parts: Q/(1-Q) and the inverse P_n^-1 (all-pass part 1 for a minimum-phase P_n)
+    assert_allclose(fhz(do.parts.Q_shifted, f), q / (1 - q), rtol=1e-8, atol=0)
+    assert_allclose(fhz(do.parts.inverse, f), 1 / fhz(hdd.P_n, f), rtol=1e-8, atol=0)
+    assert do.parts.compensator is None and do.parts.optional_filter is None
+    with pytest.raises(ModelError, match="relative degree 2: Q P_n\\^-1 is improper; use order >= 2"):
+        conventional_do(hdd.P_n, bandwidth_hz=800.0, order=1)

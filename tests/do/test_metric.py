@@ -77,13 +77,16 @@ def test_first_order_loop_no_phase_crossover():
     assert_allclose(met.r1, 1.0, rtol=1e-12, atol=1e-12)
     # documented fallback: r2 = sup |L| beyond the gain crossover = 1
     assert_allclose(met.r2, 1.0, rtol=1e-9, atol=0)
-    assert "no qualifying phase crossover" in met.r2_basis
-    with pytest.raises(InvalidParameterError, match="no phase crossover"):
+    assert met.r2_basis == (
+        f"no qualifying phase crossover: sup |L| for w >= first gain crossover {wc:.6g} rad/s"
+    )
+    with pytest.raises(InvalidParameterError, match=r"no phase crossover.*w_c = \[3\.872983\]\)"):
         nyquist_metrics(control.tf([k], [1.0, 1.0]), no_crossover="raise")
     # |L| < 1 everywhere: no gain crossover either, r2 = sup |L| = L(0)
     met2 = nyquist_metrics(control.tf([0.5], [1.0, 1.0]))
     assert met2.w_c.size == 0 and math.isinf(met2.pm)
     assert_allclose(met2.r2, 0.5, rtol=1e-9, atol=0)
+    assert met2.r2_basis == "no qualifying phase crossover and no gain crossover: sup |L| over all w"
 
 
 def resonant_loop(zeta: float) -> control.TransferFunction:
@@ -248,6 +251,8 @@ def test_optimizer_finds_grid_max_and_is_deterministic():
     assert_allclose(again.M, opt.M, rtol=1e-10, atol=0)
     ((tau, zeta),) = opt.spec.complex_poles
     assert 3.0 <= tau <= 300.0 and 0.05 <= zeta <= 1.0
+    # an interior optimum (tau about 36 rad/s, zeta about 0.16): no parameter at a bound of the box
+    assert 10.0 < tau < 100.0 and 0.1 < zeta < 0.3 and opt.at_bounds == ()
     opt2 = optimize_compensator(base_loop, 2, tau_bounds=(3.0, 300.0), n_tau=8, n_zeta=5, local_maxfev=40)
     assert opt2.spec == opt.spec
 
@@ -295,7 +300,9 @@ def test_optimizer_real_poles_structure_halton():
 def test_proposition_table_on_third_order_loop():
     w_c = nyquist_metrics(third_order(1.0)).w_c[0]
     tab = proposition_table(lambda C: third_order(1.0) * C, w_c=w_c)
+    assert set(tab["group"]) == {"P1 distance", "P2 same tau", "P2 same -3 dB"}
     p1 = tab[tab["group"] == "P1 distance"]
+    assert len(p1["filter"].unique()) == 2 and len(p1) >= 4  # a complex pair and two real poles
     for label in p1["filter"].unique():
         rows = p1[p1["filter"] == label].sort_values("tau_rad_s")
         # Proposition 1: farther poles lose less phase and leave more phase margin
@@ -343,3 +350,67 @@ def test_hdd_do_loop_optimum():
     tab = proposition_table(do_loop, w_c=nyquist_metrics(do_loop(opt.compensator)).w_c[0])
     p1 = tab[(tab["group"] == "P1 distance") & (tab["filter"] == "two real poles")]
     assert np.all(np.diff(p1["pm_deg"]) > 0)
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+def test_unified_metric_edges_and_checks():
+    # r1 = 0 (the loop touches -1) is a valid distance: M = (1 - alpha) / r2
+    assert unified_metric(0.0, 2.0, alpha=0.5) == 0.25
+    assert_allclose(unified_metric(1.0, 4.0, alpha=0.25), 0.25 + 0.75 / 4.0, rtol=1e-15)
+    with pytest.raises(InvalidParameterError, match="r1 is a distance and must be >= 0"):
+        unified_metric(-1e-12, 1.0)
+    with pytest.raises(InvalidParameterError, match="r2"):
+        unified_metric(0.5, 0.0)
+    with pytest.raises(InvalidParameterError, match="alpha"):
+        unified_metric(0.5, 1.0, alpha=1.5)
+
+
+def test_optimizer_names_bounds_and_landscape_records():
+    # structure (1, 1): parameters tau_c1, zeta_c1, tau_r1; the optimum's zeta sits on its lower bound
+    opt = optimize_compensator(base_loop, 3, tau_bounds=(3.0, 300.0), structure=(1, 1), n_tau=4, n_zeta=3,
+                               local_maxfev=20)
+    lan = opt.landscape
+    assert list(lan.columns[:3]) == ["tau_c1", "zeta_c1", "tau_r1"]
+    assert (lan["stage"] == "grid").sum() == 4 * 3 * 4 and set(lan["stage"]) == {"grid", "refine"}
+    assert opt.at_bounds == ("zeta_c1",)
+    ((tau_c, zeta_c),) = opt.spec.complex_poles
+    assert zeta_c == pytest.approx(0.05, abs=1e-3)
+    assert 3.0 < tau_c < 300.0 and 3.0 < opt.spec.real_poles[0] < 300.0
+    stable = lan[lan["stable"]]
+    assert np.all(np.isfinite(stable[["r1", "r2", "pm_deg", "gm_db", "M"]].to_numpy()))
+    assert_allclose(stable["M"], 0.5 * stable["r1"] + 0.5 / stable["r2"], rtol=1e-12)
+    assert opt.r2 == pytest.approx(opt.metrics.r2, rel=1e-15) and opt.n_evaluations == len(lan)
+    # a fixed zeta (equal bounds): one zeta level, taus inside the box are not at a bound
+    fixed = optimize_compensator(base_loop, 3, tau_bounds=(3.0, 300.0), structure=(1, 1),
+                                 zeta_bounds=(0.5, 0.5), n_tau=4, n_zeta=3, local_maxfev=20)
+    assert (fixed.landscape["stage"] == "grid").sum() == 16
+    assert np.all(fixed.landscape["zeta_c1"] == 0.5)
+    assert fixed.at_bounds == ()
+    # a box too slow for the loop: the optimum at the upper tau bound and the upper zeta bound
+    edge = optimize_compensator(base_loop, 2, tau_bounds=(3.0, 6.0), zeta_bounds=(0.05, 0.3), n_tau=4,
+                                n_zeta=3, local_maxfev=20)
+    assert edge.spec.complex_poles == ((6.0, 0.3),)
+    assert edge.at_bounds == ("tau_c1", "zeta_c1")
+    # the default zeta grid has 12 levels; one start suffices
+    one = optimize_compensator(base_loop, 2, tau_bounds=(3.0, 300.0), n_tau=1, n_starts=1, local_maxfev=5)
+    assert (one.landscape["stage"] == "grid").sum() == 12
+
+
+def test_proposition_table_checks_its_factor():
+    with pytest.raises(InvalidParameterError, match="^bandwidth_factor "):
+        proposition_table(lambda C: third_order(1.0) * C, w_c=1.0, bandwidth_factor=-5.0)
+
+
+def test_optimizer_checks_name_the_argument():
+    for nm in ("n_tau", "n_zeta", "max_grid", "n_starts"):
+        with pytest.raises(InvalidParameterError, match=f"{nm} must be an integer >= 1"):
+            optimize_compensator(base_loop, 2, tau_bounds=(3.0, 300.0), **{nm: 0})
+    with pytest.raises(InvalidParameterError, match="tau_bounds must satisfy 0 < lo < hi"):
+        optimize_compensator(base_loop, 2, tau_bounds=(3.0, 3.0))
+    with pytest.raises(OptimizationError, match="no candidate on the 12-point grid over tau in"):
+        optimize_compensator(
+            lambda C: control.tf([60.0], [1.0, 0.0, 0.0]) * C * control.tf([1.0], [1.0, 1.0]),
+            2, tau_bounds=(0.5, 5.0), n_tau=4, n_zeta=3,
+        )

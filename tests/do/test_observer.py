@@ -27,9 +27,16 @@ from dostudy.do import (
     order_formula,
     realized_fictitious_plant,
 )
-from dostudy.errors import IllPosedError, ImaginaryAxisError, ImproperModelError, InvalidParameterError
-from dostudy.lti import closed_loop_poles
+from dostudy.errors import (
+    IllPosedError,
+    ImaginaryAxisError,
+    ImproperModelError,
+    InvalidParameterError,
+    ModelError,
+)
+from dostudy.lti import closed_loop_poles, freqresp
 from dostudy.models import ModelType, classify, hdd_models, random_plant, table2_weights
+from tests.scopes import MODULE
 
 
 def fr(sys, w):
@@ -89,6 +96,7 @@ def test_do_controller_errors():
     # a first-order compensator suffices for properness with a strictly proper Q ("proper" rule)
     r = do_controller(Q, P_n, compensator=CompensatorSpec(real_poles=(1e5,)), degree_rule="proper")
     assert r.C_DO.nstates >= 3
+    assert "C_DO realized from the product transfer function (improper inverse part)" in r.notes
     # ... and the Figure-1 block is realized too: its y column is C_DO, its u_C column -C_U
     w = np.logspace(1, 6, 100)
     q = fr(Q, w)
@@ -261,7 +269,7 @@ def test_figure1_block_of_a_non_minimum_phase_model():
 # ---------------------------------------------------------------- HDD with the synthesized Q
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd_design():
     from dostudy.synthesis import design_q
 
@@ -297,3 +305,45 @@ def test_hdd_do_from_design_q(hdd_design):
     assert_allclose(blk_y, fr(r.C_DO, w), rtol=1e-6, atol=1e-9 * np.max(np.abs(blk_y)))
     cu = q / (1 - q) * spec.frequency_response(w)
     assert_allclose(fr(r.C_U, w), cu, rtol=1e-6, atol=1e-9 * np.max(np.abs(cu)))
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+class _Design:
+    """A synthesis result as do_controller reads it: ``Q`` and the design's ``Q_shifted``."""
+
+    def __init__(self, Q, Q_shifted):
+        self.Q, self.Q_shifted = Q, Q_shifted
+
+
+def test_design_q_shifted_is_used_only_when_it_equals_q_over_1_minus_q():
+    P_n = control.tf([1.0], [1.0, 1.0])
+    Q = control.tf([10.0], [1.0, 11.0])  # Q/(1-Q) = 10/(s + 1): |Q/(1-Q)| = 10 at dc
+    comp = CompensatorSpec(real_poles=(100.0,))
+    own = control.tf([10.0], [1.0, 1.0])
+    w = np.geomspace(1e-2, 1e4, 60)
+    ref = do_controller(Q, P_n, compensator=comp)
+    # equal to 1e-7 (relative): the design's Q_shifted is taken
+    close = do_controller(_Design(Q, own * (1.0 + 1e-7)), P_n, compensator=comp)
+    assert "Q/(1-Q) taken from the design (loop-shifted controller)" in close.notes
+    assert_allclose(freqresp(close.parts.Q_shifted, w), freqresp(own, w) * (1.0 + 1e-7), rtol=1e-12)
+    assert_allclose(freqresp(close.C_DO, w), freqresp(ref.C_DO, w) * (1.0 + 1e-7), rtol=1e-10)
+    # 1e-3 off: the own Q/(1-Q) is used, with a note giving the difference
+    far = do_controller(_Design(Q, own * 1.001), P_n, compensator=comp)
+    assert not any("taken from the design" in n for n in far.notes)
+    assert any(n.startswith("design's Q_shifted differs from Q/(1-Q) by 1.00e-03") for n in far.notes)
+    assert_allclose(freqresp(far.C_DO, w), freqresp(ref.C_DO, w), rtol=1e-10)
+    assert_allclose(freqresp(far.parts.Q_shifted, w), freqresp(own, w), rtol=1e-10)
+    # the parts of the assembly: Q/(1-Q), the inverse s + 1 (all-pass part 1), the compensator
+    assert ref.parts.compensator is not None and ref.parts.optional_filter is None
+    assert_allclose(freqresp(ref.parts.Q_shifted, w), freqresp(own, w), rtol=1e-10)
+
+
+def test_an_unstable_filter_is_refused_with_its_poles():
+    P_n = control.tf([1.0], [1.0, 1.0])
+    Q = control.tf([10.0], [1.0, 11.0])
+    msg = r"optional_filter has poles \[2\.\] not in the open left half plane; an unstable filter would make"
+    with pytest.raises(ModelError, match=msg):
+        do_controller(Q, P_n, compensator=CompensatorSpec(real_poles=(100.0,)),
+                      optional_filter=control.tf([1.0], [1.0, -2.0]))

@@ -52,3 +52,19 @@ def test_as_ss_and_matrices():
     static = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[1.0, 2.0]])
     A, B, C, D = ss_matrices(static)
     assert A.shape == (0, 0) and B.shape == (0, 2) and C.shape == (1, 0) and D.shape == (1, 2)
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+def test_roundoff_trim_is_judged_at_the_pole_scale():
+    from dostudy.lti.convert import _trim_roundoff
+
+    # poles at 1e4 rad/s (w0 = sqrt(1e8 / 1) = 1e4): a leading 1e-7 s term weighs 1e-3 against 1e8, dropped
+    den = np.array([1.0, 2e4, 1e8])
+    np.testing.assert_array_equal(_trim_roundoff(np.array([1e-7, 1e8]), den), [1e8])
+    # a real zero at -1e8 rad/s weighs 1e4 against 1e8: kept
+    np.testing.assert_array_equal(_trim_roundoff(np.array([1.0, 1e8]), den), [1.0, 1e8])
+    # a first-order denominator: w0 = 5
+    np.testing.assert_array_equal(_trim_roundoff(np.array([1e-12, 1.0]), np.array([1.0, 5.0])), [1.0])
+    np.testing.assert_array_equal(_trim_roundoff(np.array([1e-9, 1.0]), np.array([1.0, 5.0])), [1e-9, 1.0])

@@ -139,3 +139,57 @@ def test_matches_dense_sweep(seed, n, p, m):
     wf = np.linspace(w[k] * (1 - 1e-3), w[k] * (1 + 1e-3), 4001) if w[k] > 0 else np.linspace(0, 1e-3, 11)
     fine = max(sweep, sigma_max(A, B, C, D, wf).max())
     assert_allclose(fine, res.norm, rtol=1e-4, atol=1e-12)
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md): messages, options, peak frequency ---
+
+
+def test_option_checks_name_the_option():
+    G = control.tf([1.0], [1.0, 1.0])
+    for kw, msg in (
+        (dict(rtol=0.1), "rtol must be in"),
+        (dict(rtol=-1e-6), "rtol must be in"),
+        (dict(imag_tol=0.0), "imag_tol must be in"),
+        (dict(imag_tol=1e-2), "imag_tol must be in"),
+        (dict(max_iter=0), "max_iter must be >= 1"),
+        (dict(n_grid=-1), "n_grid >= 0"),
+    ):
+        with pytest.raises(InvalidParameterError, match=msg):
+            hinf_norm(G, **kw)
+    # the edges that are allowed
+    assert hinf_norm(G, max_iter=1, n_grid=0) == pytest.approx(1.0, rel=1e-6)
+    for bad in (-1.0, math.nan, math.inf):
+        with pytest.raises(InvalidParameterError, match="margin must be finite and >= 0"):
+            is_hurwitz(np.array([[-1.0]]), margin=bad)
+    assert is_hurwitz(np.array([[-1.0]]), margin=0.0)
+    assert not is_hurwitz(np.array([[-1.0]]), margin=1.0)  # strict: -1 < -1 is false
+    with pytest.raises(InvalidParameterError, match="NaN or inf"):
+        spectral_abscissa(np.array([[math.inf]]))
+    assert spectral_abscissa(np.zeros((0, 0))) == -math.inf
+
+
+def test_peak_frequency_is_in_rad_per_s_after_the_frequency_scaling():
+    # a resonance at 3e4 rad/s, zeta 0.01: peak at wn sqrt(1 - 2 zeta^2), norm 1 / (2 zeta sqrt(1 - zeta^2))
+    wn, z = 3e4, 0.01
+    G = control.tf([wn**2], [1.0, 2 * z * wn, wn**2])
+    res = hinf_norm_details(G, rtol=1e-9)
+    assert_allclose(res.norm, 1.0 / (2 * z * math.sqrt(1 - z * z)), rtol=1e-8)
+    assert_allclose(res.frequency, wn * math.sqrt(1 - 2 * z * z), rtol=1e-6)
+    assert res.iterations >= 1
+    g, w = hinf_norm(G, rtol=1e-9, return_frequency=True)
+    assert (g, w) == (res.norm, res.frequency)
+    # dc peak (a low-pass): frequency 0; peak at infinity (a high-pass): frequency inf
+    lp = hinf_norm_details(control.tf([2.0], [1.0, 1e3]))
+    assert_allclose(lp.norm, 2e-3, rtol=1e-9)
+    assert lp.frequency == 0.0
+    hp = hinf_norm_details(control.tf([3.0, 0.0], [1.0, 1e3]))
+    assert_allclose(hp.norm, 3.0, rtol=1e-9)
+    assert hp.frequency == math.inf
+    # an unstable system: inf at nan
+    un = hinf_norm_details(control.tf([1.0], [1.0, -1.0]))
+    assert un.norm == math.inf and math.isnan(un.frequency) and un.iterations == 0
+    # the zero system: 0 at w = 0
+    zero = hinf_norm_details(control.ss([[-1.0]], [[1.0]], [[0.0]], [[0.0]]))
+    assert (zero.norm, zero.frequency) == (0.0, 0.0)
+    # marginally stable (a pole at 0): inf
+    assert hinf_norm(control.tf([1.0], [1.0, 0.0])) == math.inf

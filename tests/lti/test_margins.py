@@ -150,3 +150,56 @@ def test_sign_change_with_inconsistent_scalar_evaluation_does_not_raise():
     vals = np.array([-1e-18, 3e-18, 5.0])
     roots = _sign_change_roots(lambda xx: 1.0, x, vals, 1e-12)
     assert_allclose(roots, [0.0], rtol=0, atol=0)
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md): grid, edges of the range, checks ---
+
+
+def test_single_closed_loop_pole_stability():
+    # L = -2/(s + 1): 1 + L = (s - 1)/(s + 1), one closed-loop pole at +1
+    m = loop_margins(control.tf([-2.0], [1.0, 1.0]))
+    assert_allclose(m.closed_loop_poles, [1.0], rtol=1e-12)
+    assert m.closed_loop_stable is False
+    assert loop_margins(control.tf([2.0], [1.0, 1.0])).closed_loop_stable is True  # pole at -3
+    # the same loops as one-state state-space models (the eigenvalues of A - B C / (1 + D))
+    assert_allclose(closed_loop_poles(control.ss([[-1.0]], [[1.0]], [[-2.0]], [[0.0]])), [1.0], rtol=1e-12)
+    m = loop_margins(control.ss([[-1.0]], [[2.0]], [[1.0]], [[0.5]]))  # L = 0.5 + 2/(s + 1)
+    assert_allclose(m.closed_loop_poles, [-1.0 - 2.0 / 1.5], rtol=1e-12)
+    assert m.closed_loop_stable is True
+
+
+def test_crossing_and_minimum_in_the_last_grid_interval():
+    L = control.tf([4.0], [1.0, 2.0, 1.0])  # |L| = 1 at sqrt(3); min |1 + L| at w = sqrt(7)
+    m = loop_margins(L, w_min=0.01, w_max=1.75)
+    assert_allclose(m.crossover_w, math.sqrt(3.0), rtol=1e-10)
+    # w_max = 2 < sqrt(7): |1 + L| is still falling there, its minimum over the range is at w_max
+    m = loop_margins(L, w_min=0.01, w_max=2.0)
+    assert m.w_modulus == pytest.approx(2.0, rel=1e-12)
+    assert_allclose(m.modulus_margin, abs(1 + 4 / (2j + 1) ** 2), rtol=1e-12)
+
+
+def test_adaptive_grid_density_refinement_and_range():
+    from dostudy.lti.margins import nyquist_curve
+
+    # no lightly damped root: only the base grid, 40 points per decade
+    _, w = nyquist_curve(control.tf([1.0], [1.0, 1.0]), w_min=0.01, w_max=100.0)
+    assert w.size == 161
+    assert_allclose(w[[0, -1]], [0.01, 100.0], rtol=1e-12)
+    # a resonance at 10 rad/s with zeta 0.01: points at wn exp(+-zeta g), g up to 30, on both sides
+    L = control.tf([100.0], [1.0, 0.2, 100.0])
+    _, w = nyquist_curve(L, w_min=1.0, w_max=100.0)
+    for edge in (10.0 * math.exp(-0.3), 10.0 * math.exp(0.3), 10.0 * math.exp(-0.01 * 1e-3)):
+        assert np.min(np.abs(w / edge - 1.0)) < 1e-12, edge
+    # the grid stays inside the range even when the refinement would leave it
+    _, w = nyquist_curve(L, w_min=1.0, w_max=9.0)
+    assert w.min() >= 1.0 and w.max() <= 9.0
+    with pytest.raises(InvalidParameterError, match="points_per_decade must be an integer >= 4"):
+        nyquist_curve(L, points_per_decade=40.5)
+    with pytest.raises(InvalidParameterError, match="points_per_decade"):
+        nyquist_curve(L, points_per_decade=True)
+    with pytest.raises(InvalidParameterError, match="^origin_tol "):
+        nyquist_curve(L, origin_tol=-1.0)
+    # the offending poles, to 6 decimals
+    six_decimals = r"imaginary axis at \[-?0\.\+1\.234568j +-?0\.-1\.234568j\]"
+    with pytest.raises(ImaginaryAxisError, match=six_decimals):
+        loop_margins(control.tf([1.0], [1.0, 0.0, 1.23456789**2]))

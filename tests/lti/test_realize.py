@@ -65,3 +65,104 @@ def test_companion_and_realize_forms():
         realize(control.tf([1.0], [1.0, 1.0]), form="jordan")
     with pytest.raises(ImproperModelError):
         cascade_realization(control.tf([1.0, 0.0, 0.0], [1.0, 1.0]))
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md): exact values of the small helpers ---
+
+
+def test_ss_relative_degree_from_markov_parameters():
+    from dostudy.lti.realize import ss_relative_degree
+
+    # 1/(s+1)^3 and s/(s+1)^3 in companion form: the first nonzero C A^(k-1) B is at k = 3, resp. 2
+    for num, d in (([1.0], 3), ([1.0, 0.0], 2), ([1.0, 0.0, 0.0], 1), ([2.0, 0.0, 0.0, 1.0], 0)):
+        sys = control.ss(control.tf(num, [1.0, 3.0, 3.0, 1.0]))
+        assert ss_relative_degree(sys) == d, num
+    # badly scaled: 1e8 / ((s + 1e4)(s + 1e-2)), Markov parameters 0 then 1e8: degree 2
+    sys = control.ss([[-1e4, 1.0], [0.0, -1e-2]], [[0.0], [1e8]], [[1.0, 0.0]], [[0.0]])
+    assert ss_relative_degree(sys) == 2
+    # a first Markov parameter 1e-12 of the scale |C||B| counts as zero at rtol 1e-9, not at 1e-13
+    sys = control.ss([[-1.0, 1.0], [0.0, -1.0]], [[1e-12], [1.0]], [[1.0, 0.0]], [[0.0]])
+    assert ss_relative_degree(sys) == 2
+    assert ss_relative_degree(sys, rtol=1e-13) == 1
+    with pytest.raises(InvalidParameterError, match="zero system has no relative degree"):
+        ss_relative_degree(control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[0.0]]))
+    with pytest.raises(InvalidParameterError, match="identically zero"):
+        ss_relative_degree(control.ss([[-1.0, 0.0], [0.0, -2.0]], [[1.0], [0.0]], [[0.0, 1.0]], [[0.0]]))
+
+
+def test_row_realization_is_exact_and_checks_properness():
+    from dostudy.lti.realize import row_realization
+
+    den = np.array([2.0, 6.0, 4.0])  # 2 (s + 1)(s + 2): a non-monic denominator
+    nums = [np.array([2.0]), np.array([4.0, 0.0]), np.array([2.0, 1.0, 0.0])]
+    sys = row_realization(nums, den)
+    assert (sys.nstates, sys.ninputs, sys.noutputs) == (2, 3, 1)
+    for j, num in enumerate(nums):
+        ref = control.tf(num, den)
+        got = control.ss(sys.A, sys.B[:, [j]], sys.C, sys.D[:, [j]])
+        assert_same_frf(got, ref, w=np.geomspace(1e-2, 1e3, 40), rtol=1e-12)
+    assert_allclose(sys.D, [[0.0, 0.0, 1.0]], atol=0)
+    with pytest.raises(ImproperModelError, match="improper entry in a DO block"):
+        row_realization([np.array([1.0, 0.0, 0.0, 0.0])], den)
+
+
+def test_check_grid_spans_two_decades_past_the_roots():
+    from dostudy.lti.realize import check_grid
+
+    w = check_grid(control.tf([1.0, 10.0], [1.0, 1100.0, 1e5]))  # zero 10, poles 100 and 1000
+    assert w.size == 400
+    assert_allclose([w[0], w[-1]], [10.0 / 100.0, 1000.0 * 100.0], rtol=1e-12)
+    w = check_grid(control.ss([[-3.0, 0.0], [0.0, -300.0]], [[1.0], [1.0]], [[1.0, 1.0]], [[0.0]]))
+    assert_allclose([w[0], w[-1]], [3e-2, 3e4], rtol=1e-12)
+    # roots at the origin are ignored; no root at all: 1e-3 .. 1e3
+    assert_allclose(check_grid(control.tf([1.0], [1.0, 0.0]))[[0, -1]], [1e-3, 1e3], rtol=1e-12)
+    assert_allclose(check_grid(control.tf([1.0], [1.0, 0.0, 0.0]), control.tf([1.0], [1.0, 5.0]))[[0, -1]],
+                    [5e-2, 5e2], rtol=1e-12)
+
+
+def test_minimal_if_exact_removes_only_exact_cancellations():
+    from dostudy.lti.realize import minimal_if_exact
+
+    # 1/(s + 5) with an uncontrollable mode at -2: a removable state
+    full = control.ss([[-2.0, 0.0], [0.0, -5.0]], [[0.0], [1.0]], [[1.0, 1.0]], [[0.0]])
+    red = minimal_if_exact(full, 1e-8)
+    assert red.nstates == 1
+    assert_same_frf(red, control.tf([1.0], [1.0, 5.0]), w=np.geomspace(1e-2, 1e3, 40), rtol=1e-9)
+    # a minimal system and the empty one come back as they are
+    mini = control.ss(control.tf([1.0], [1.0, 3.0, 2.0]))
+    assert minimal_if_exact(mini, 1e-8) is mini
+    static = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[2.0]])
+    assert minimal_if_exact(static, 1e-8) is static
+
+
+def test_minimal_if_exact_keeps_a_reduction_that_changes_the_response(monkeypatch):
+    import importlib
+
+    realize_mod = importlib.import_module("dostudy.lti.realize")  # (dostudy.lti.realize is also a function)
+
+    full = control.ss([[-2.0, 0.0], [0.0, -5.0]], [[0.0], [1.0]], [[1.0, 1.0]], [[0.0]])
+    wrong = control.ss([[-5.0]], [[1.0]], [[1.001]], [[0.0]])  # 0.1 % off everywhere
+    monkeypatch.setattr(realize_mod.control, "minreal", lambda sys, tol=None, verbose=False: wrong)
+    assert realize_mod.minimal_if_exact(full, 1e-4) is full
+    assert realize_mod.minimal_if_exact(full, 2e-3) is wrong
+
+    def boom(*a, **k):
+        raise np.linalg.LinAlgError("slycot failure")
+
+    monkeypatch.setattr(realize_mod.control, "minreal", boom)
+    assert realize_mod.minimal_if_exact(full, 1e-4) is full
+
+
+def test_companion_realization_static_strictly_proper_and_improper():
+    static = companion_realization(control.tf([6.0], [2.0]))
+    assert static.nstates == 0 and float(static.D[0, 0]) == 3.0
+    # pole at the origin (w0 from the nonzero poles only) and a biproper numerator
+    sys = control.tf([2.0, 3.0, 1.0], [4.0, 40.0, 0.0])
+    r = companion_realization(sys)
+    assert r.nstates == 2 and float(r.D[0, 0]) == 0.5
+    assert_same_frf(r, sys, w=np.geomspace(1e-2, 1e4, 60), rtol=1e-10)
+    # all poles at the origin (w0 = 1)
+    assert_same_frf(companion_realization(control.tf([1.0, 1.0], [1.0, 0.0, 0.0])),
+                    control.tf([1.0, 1.0], [1.0, 0.0, 0.0]), w=np.geomspace(1e-2, 1e2, 30), rtol=1e-10)
+    with pytest.raises(ImproperModelError, match="relative degree -1"):
+        companion_realization(control.tf([1.0, 0.0, 0.0], [1.0, 1.0]))

@@ -1,8 +1,12 @@
 """Tests of dostudy.servo.limits: the stability limit of the conventional DO and the baseline rules."""
 
+import math
+
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from numpy.testing import assert_allclose
 
 from dostudy.do import conventional_do
 from dostudy.errors import InvalidParameterError
@@ -14,14 +18,15 @@ from dostudy.servo import (
     outer_loop,
     servo_loop,
 )
+from tests.scopes import MODULE
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd():
     return hdd_models()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def outer(hdd):
     return outer_loop(hdd.P_n, hdd.P_id)
 
@@ -61,3 +66,34 @@ def test_conventional_do_stable_below_limit_property(hdd, outer, bw):
     # below the measured limit (about 2.55 kHz) every bandwidth tried is stable
     do = conventional_do(hdd.P_n, bandwidth_hz=bw)
     assert servo_loop(hdd.P_id, outer.C, do).stable
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+def test_stability_limit_without_bisection_and_with_an_iteration_cap(hdd, outer):
+    # rtol larger than the scan step: no bisection, the bracket is the scan's own transition
+    lim = conventional_do_stability_limit(hdd.P_n, hdd.P_id, outer.C, rtol=10.0)
+    assert lim.iterations == 0
+    grid = np.geomspace(10.0, 1e5, 41)
+    k = int(np.searchsorted(grid, lim.unstable_hz))
+    assert_allclose([lim.stable_hz, lim.unstable_hz], grid[[k - 1, k]], rtol=1e-12)
+    assert isinstance(lim.spectral_abscissa[0], float) and lim.spectral_abscissa[0] < 0
+    assert lim.spectral_abscissa[1] >= 0
+    assert_allclose(lim.limit_hz, math.sqrt(lim.stable_hz * lim.unstable_hz), rtol=1e-12)
+    # an iteration cap stops the bisection after exactly max_iter halvings (in log frequency)
+    capped = conventional_do_stability_limit(hdd.P_n, hdd.P_id, outer.C, rtol=1e-12, max_iter=3)
+    assert capped.iterations == 3
+    assert_allclose(math.log(capped.unstable_hz / capped.stable_hz),
+                    math.log(lim.unstable_hz / lim.stable_hz) / 8, rtol=1e-9)
+    assert lim.stable_hz <= capped.stable_hz < capped.unstable_hz <= lim.unstable_hz
+
+
+def test_stability_limit_range_checks(hdd, outer):
+    for kw in (dict(f_lo_hz=100.0, f_hi_hz=100.0), dict(f_lo_hz=200.0, f_hi_hz=100.0), dict(n_scan=1)):
+        with pytest.raises(InvalidParameterError, match="need f_lo_hz < f_hi_hz and n_scan >= 2"):
+            conventional_do_stability_limit(hdd.P_n, hdd.P_id, outer.C, **kw)
+    with pytest.raises(InvalidParameterError, match="f_hi_hz"):
+        conventional_do_stability_limit(hdd.P_n, hdd.P_id, outer.C, f_hi_hz=-1.0)
+    with pytest.raises(InvalidParameterError, match="^outer_crossover_hz "):
+        baseline_bandwidth("outer_crossover", outer_crossover_hz=-1.0)

@@ -13,6 +13,7 @@ from dostudy.lti import freqresp
 from dostudy.models import ModelType, classify, hdd_models, sp_weight
 from dostudy.servo import STRUCTURES, ServoLoop, outer_loop, servo_loop
 from dostudy.synthesis import design_q
+from tests.scopes import MODULE
 
 
 def fhz(sys, f_hz):
@@ -20,12 +21,12 @@ def fhz(sys, f_hz):
     return freqresp(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd():
     return hdd_models()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def outer(hdd):
     return outer_loop(hdd.P_n, hdd.P_id)
 
@@ -79,8 +80,11 @@ def test_closed_loop_detects_instability(hdd, outer):
 def test_closed_loop_bad_input(hdd, outer):
     with pytest.raises(InvalidParameterError, match="structure"):
         servo_loop(hdd.P_id, outer.C, structure="series")
-    with pytest.raises(NotSISOError):
-        servo_loop(control.ss(np.eye(2) * -1, np.eye(2), np.eye(2), np.zeros((2, 2))), outer.C)
+    mimo = control.ss(np.eye(2) * -1, np.eye(2), np.eye(2), np.zeros((2, 2)))
+    with pytest.raises(NotSISOError, match="^P_id must be SISO"):
+        servo_loop(mimo, outer.C)
+    with pytest.raises(NotSISOError, match="^C must be SISO"):
+        servo_loop(hdd.P_id, mimo)
     cl = servo_loop(hdd.P_id, outer.C)
     with pytest.raises(InvalidParameterError, match="unknown output"):
         cl.transfer("z")
@@ -100,7 +104,7 @@ def test_closed_loop_bad_input(hdd, outer):
 # Q-loop is.  The plant then sees u_C + (d - d_hat), so y/d = P_n (1 - d_hat/d) / (1 + P_n C).
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def nmp_case():
     s = control.tf("s")
     P_n = 3 * (4 - s) / ((s + 1) * (s + 6))
@@ -150,3 +154,23 @@ def test_figure1_wiring_estimate_on_the_nominal_plant(nmp_case):
         pn = fhz(P_n, f)
         assert_allclose(fhz(cl.transfer("y"), f), pn * (1 - expected) / (1 + gain * pn), rtol=1e-6,
                         atol=1e-10)
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+def test_stability_tol_demands_a_relative_margin():
+    # 1/(s + 1) with C = 2: one closed-loop pole at -3
+    P, C = control.tf([1.0], [1.0, 1.0]), control.tf([2.0], [1.0])
+    assert_allclose(servo_loop(P, C).poles, [-3.0], rtol=1e-12)
+    assert servo_loop(P, C, stability_tol=0.5).stable  # -3 < -0.5 * 3
+    assert not servo_loop(P, C, stability_tol=1.0).stable  # -3 < -1 * 3 is false
+    assert not servo_loop(P, C, stability_tol=2.0).stable
+    # |p| < 1: the margin is stability_tol itself; a pole at -0.5 (1/(s + 0.25) with C = 0.25)
+    slow = servo_loop(control.tf([1.0], [1.0, 0.25]), control.tf([0.25], [1.0]))
+    assert_allclose(slow.poles, [-0.5], rtol=1e-12)
+    assert slow.stable and servo_loop(control.tf([1.0], [1.0, 0.25]), control.tf([0.25], [1.0]),
+                                      stability_tol=0.4).stable
+    assert not servo_loop(control.tf([1.0], [1.0, 0.25]), control.tf([0.25], [1.0]), stability_tol=0.6).stable
+    with pytest.raises(InvalidParameterError, match="stability_tol"):
+        servo_loop(P, C, stability_tol=math.nan)

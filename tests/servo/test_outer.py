@@ -11,6 +11,7 @@ from dostudy.errors import InvalidParameterError, ModelError
 from dostudy.lti import LoopMargins, freqresp, loop_margins
 from dostudy.models import hdd_models
 from dostudy.servo import outer_loop, physical_realization
+from tests.scopes import MODULE
 
 
 def fhz(sys, f_hz):
@@ -18,12 +19,12 @@ def fhz(sys, f_hz):
     return freqresp(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd():
     return hdd_models()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def outer(hdd):
     return outer_loop(hdd.P_n, hdd.P_id)
 
@@ -109,3 +110,79 @@ def test_outer_loop_pinned(outer):
     assert_allclose(outer.pm_deg, 42.624818, rtol=1e-5)
     assert_allclose(outer.gm_hz, 2855.4638, rtol=1e-5)
     assert_allclose(outer.regulator_wn_hz, 833.40397, rtol=1e-5)
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+@pytest.mark.parametrize("zeta, zeta_e", [(0.7, 0.7), (0.5, 1.2), (1.3, 0.9)])
+def test_separation_principle_places_every_pole(hdd, zeta, zeta_e):
+    # P_n C has the regulator and the estimator poles as closed-loop poles (separation), the
+    # pairs w (-zeta +- j sqrt(1 - zeta^2)), or w (-zeta +- sqrt(zeta^2 - 1)) when zeta >= 1
+    o = outer_loop(hdd.P_n, hdd.P_id, regulator_zeta=zeta, estimator_zeta=zeta_e, estimator_ratio=4.0)
+    wr = 2 * math.pi * o.regulator_wn_hz
+
+    def pair(w, z):
+        if z < 1:
+            return [w * complex(-z, math.sqrt(1 - z * z)), w * complex(-z, -math.sqrt(1 - z * z))]
+        r = math.sqrt(z * z - 1)
+        return [w * (-z + r), w * (-z - r)]
+
+    expected = np.sort_complex(np.array(pair(wr, zeta) + pair(4.0 * wr, zeta_e)))
+    A, B, Cn = o.plant.A, o.plant.B, o.plant.C
+    reg = np.linalg.eigvals(A - B @ o.K)
+    assert_allclose(np.sort_complex(reg), np.sort_complex(pair(wr, zeta)), rtol=1e-8)
+    assert_allclose(np.sort_complex(np.linalg.eigvals(A - o.L @ Cn)), np.sort_complex(pair(4.0 * wr, zeta_e)),
+                    rtol=1e-8)
+    cl = control.feedback(control.ss(hdd.P_n) * o.C, 1)
+    assert_allclose(np.sort_complex(np.linalg.eigvals(cl.A)), expected, rtol=1e-7)
+
+
+def test_physical_realization_odd_order_and_zeros():
+    # 6e6 / (s (s + 100)(s + 3000)): states [y, y', y''], C = [1, 0, 0], B = [0, 0, b0]
+    P = control.tf([6e6], [1.0, 3100.0, 3e5, 0.0])
+    sys = physical_realization(P)
+    assert_allclose(sys.C, [[1.0, 0.0, 0.0]], atol=0)
+    assert_allclose(sys.B, [[0.0], [0.0], [6e6]], atol=0)
+    assert_allclose(sys.A, [[0, 1, 0], [0, 0, 1], [0, -3e5, -3100.0]], atol=0)
+    f = np.logspace(0, 4, 30)
+    assert_allclose(fhz(sys, f), fhz(P, f), rtol=1e-10)
+    # with zeros: the observable canonical form, same transfer function, C = [1, 0, 0]
+    Pz = control.tf([2.0, 5.0, 8.0], [2.0, 6.0, 10.0, 4.0])  # non-monic, relative degree 1
+    sz = physical_realization(Pz)
+    assert sz.nstates == 3 and np.all(np.asarray(sz.D) == 0)
+    assert_allclose(sz.C, [[1.0, 0.0, 0.0]], atol=0)
+    assert_allclose(sz.A[:, 0], [-3.0, -5.0, -2.0], rtol=1e-15)
+    assert_allclose(sz.A[:, 1:], [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]], atol=0)
+    assert_allclose(sz.B.ravel(), [1.0, 2.5, 4.0], rtol=1e-15)
+    assert_allclose(fhz(sz, f), fhz(Pz, f), rtol=1e-10)
+    # relative degree 1 without zeros is allowed (strictly proper), bi-proper is not
+    assert physical_realization(control.tf([3.0], [1.0, 2.0])).nstates == 1
+    with pytest.raises(ModelError, match="needs a strictly proper P_n"):
+        physical_realization(control.tf([1.0, 0.0], [1.0, 2.0]))
+
+
+def test_outer_loop_parameter_checks(hdd):
+    with pytest.raises(InvalidParameterError, match="estimator_zeta must lie in"):
+        outer_loop(hdd.P_n, hdd.P_id, estimator_zeta=1.6)
+    with pytest.raises(InvalidParameterError, match="regulator_zeta must lie in"):
+        outer_loop(hdd.P_n, hdd.P_id, regulator_zeta=2.0)
+    with pytest.raises(InvalidParameterError, match="estimator_ratio"):
+        outer_loop(hdd.P_n, hdd.P_id, estimator_ratio=-1.0)
+    tail = "Hz crossover of P_id C; change the damping ratios or the estimator ratio$"
+    with pytest.raises(InvalidParameterError, match=tail):
+        outer_loop(hdd.P_n, hdd.P_id, crossover_hz=1e7)
+
+
+def test_odd_order_plant_gets_a_real_pole_at_minus_wn():
+    # 1e4 / (s (s + 10)(s + 20)): n = 3, one pair w (-zeta +- j sqrt(1 - zeta^2)) and one real pole -w
+    P = control.tf([1e4], [1.0, 30.0, 200.0, 0.0])
+    o = outer_loop(P, P, crossover_hz=5.0)
+    assert abs(o.crossover_hz - 5.0) <= 1e-3 * 5.0
+    wr = 2 * math.pi * o.regulator_wn_hz
+    z = math.sqrt(1 - 0.49)
+    reg = np.linalg.eigvals(o.plant.A - o.plant.B @ o.K)
+    est = np.linalg.eigvals(o.plant.A - o.L @ o.plant.C)
+    unit = np.array([-1.0, -0.7 + 1j * z, -0.7 - 1j * z])
+    assert_allclose(np.sort_complex(reg), np.sort_complex(wr * unit), rtol=1e-8)
+    assert_allclose(np.sort_complex(est), np.sort_complex(3 * wr * unit), rtol=1e-8)

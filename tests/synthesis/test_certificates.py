@@ -20,6 +20,7 @@ from dostudy.errors import SynthesisError
 from dostudy.models import ModelType, hdd_models, random_plant, sp_weight, table2_weights
 from dostudy.synthesis.design import design_q
 from tests.certificates import q_loop_poles, response, weighted_peak
+from tests.scopes import MODULE
 
 #: the verified gamma is hinf_norm's value: attained within 2 rtol (rtol = 1e-6) of the true norm
 UPPER_RTOL = 3e-6
@@ -27,7 +28,7 @@ UPPER_RTOL = 3e-6
 LOWER_RTOL = 1e-5
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd():
     m = hdd_models()
     W1, W2 = table2_weights()

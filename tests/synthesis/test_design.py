@@ -14,6 +14,7 @@ from dostudy.errors import (
 from dostudy.lti.hinfnorm import hinf_norm
 from dostudy.models import hdd_models, table2_weights
 from dostudy.synthesis.design import closed_loop_maps, design_q, theorem1_check
+from tests.scopes import MODULE
 
 W = np.geomspace(1e1, 1e6, 60)
 
@@ -21,7 +22,7 @@ W = np.geomspace(1e1, 1e6, 60)
 HINF_RTOL = 5e-6
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd_design():
     m = hdd_models()
     W1, W2 = table2_weights()
@@ -116,3 +117,22 @@ def test_allpass_inverse_model_makes_theorem1_cover_the_realized_loop():
     assert aware.gamma > 2 * exact.gamma
     with pytest.raises(InvalidParameterError, match="inverse_model"):
         design_q(P_id, P_n, W1, W2, inverse_model="mirror")
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+def test_theorem1_check_is_strict_about_the_sign_of_the_abscissa():
+    # eq. (11) with P = 1/(s + 1) and a static Q = q: (1 - q)(s + 1) + q = 0, pole -1/(1 - q)
+    P = control.tf([1.0], [1.0, 1.0])
+    for q, pole in ((3.0, 0.5), (0.5, -2.0), (5.0, 0.25), (-1.0, -0.5)):
+        chk = theorem1_check(P, control.ss([], [], [], [[q]]))
+        assert_allclose(chk.poles, [pole], rtol=1e-12)
+        assert_allclose(chk.spectral_abscissa, pole, rtol=1e-12)
+        assert chk.stable is (pole < 0)
+    # the maps of Section 2.3 for the same loop: E = (1 - q)/(1 - q + q P), U = q P/(1 - q + q P)
+    E, U = closed_loop_maps(P, control.ss([], [], [], [[0.5]]))
+    w = np.geomspace(1e-2, 1e2, 20)
+    p = 1 / (1j * w + 1)
+    assert_allclose([complex(E(1j * wk)) for wk in w], 0.5 / (0.5 + 0.5 * p), rtol=1e-12)
+    assert_allclose([complex(U(1j * wk)) for wk in w], 0.5 * p / (0.5 + 0.5 * p), rtol=1e-12)

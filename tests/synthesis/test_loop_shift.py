@@ -40,7 +40,7 @@ def test_shifted_q_formula_and_ill_posed():
     tau = 0.01  # analytic: Q/(1-Q) = (3 tau s + 1) / (tau^2 s^2 (tau s + 3)) for the binomial Q
     assert_allclose(fr(Qs, w), (3 * tau * s_ + 1) / (tau**2 * s_**2 * (tau * s_ + 3)), rtol=1e-10, atol=0)
     assert Qs.nstates == 3
-    with pytest.raises(IllPosedError):
+    with pytest.raises(IllPosedError, match=r"design a Q with Q\(inf\) != 1 \(e\.g\. strictly proper Q\)"):
         shifted_q(control.tf([1.0, 2.0], [1.0, 5.0]))  # Q(inf) = 1
 
 

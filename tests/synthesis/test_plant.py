@@ -165,3 +165,38 @@ def test_pbh_checks():
         check_detectable([[0.0, 1.0]], A)
     # an uncontrollable *stable* mode is fine
     check_stabilizable(np.diag([-1.0, -2.0]), [[0.0], [1.0]])
+
+
+# --- mutation-testing survivors (data/benchmarks/mutation.md) ---
+
+
+def test_cancel_tolerance_is_relative_to_the_larger_root():
+    from dostudy.synthesis.plant import _cancel
+
+    # |p - z| = 0.0101 <= 0.01 max(|z|, |p|) = 0.010101: cancelled (not against |z| = 1 alone)
+    z, p, n = _cancel(np.array([1.0]), np.array([1.0101, -5.0]), 0.01)
+    assert n == 1 and z.size == 0
+    assert_allclose(p, [-5.0], rtol=0)
+    # the same pair with the roles swapped, and one just outside the tolerance
+    z, p, n = _cancel(np.array([1.0101]), np.array([1.0]), 0.01)
+    assert n == 1 and z.size == 0 and p.size == 0
+    z, p, n = _cancel(np.array([1.0]), np.array([1.0102]), 0.01)
+    assert n == 0 and z.size == 1 and p.size == 1
+    # a complex pair cancels against its nearest pole only; roots at the origin use the 1e-8 floor
+    z, p, n = _cancel(np.array([-1 + 2j, -1 - 2j]), np.array([-1 - 2j, -1 + 2j, -3.0]), 1e-9)
+    assert n == 2 and z.size == 0
+    assert_allclose(p, [-3.0], rtol=0)
+    z, p, n = _cancel(np.array([0.0]), np.array([1e-15, -10.0]), 1e-6)
+    assert n == 1
+    assert_allclose(p, [-10.0], rtol=0)
+
+
+def test_pbh_threshold_scales_with_the_norm_of_the_matrices():
+    # |[A, B]| = 2e3: a mode whose input gain is 1e-8 is uncontrollable at tol 1e-9 x 2e3 = 2e-6
+    A = np.diag([1e3, -2e3])
+    with pytest.raises(NotStabilizableError, match="eigenvalue 1000"):
+        check_stabilizable(A, [[1e-8], [1.0]])
+    check_stabilizable(A, [[1e-5], [1.0]])  # 1e-5 > 2e-6: controllable
+    with pytest.raises(NotStabilizableError, match="detectable"):
+        check_detectable([[1e-8, 1.0]], A)
+    check_detectable([[1e-5, 1.0]], A)

@@ -17,13 +17,14 @@ from dostudy.synthesis.design import Theorem1Check, design_q
 from dostudy.synthesis.lmi import LmiOptions, hinfsyn_lmi
 from dostudy.synthesis.lmi import ladder as ladder_module
 from dostudy.synthesis.lmi.stages import verify
+from tests.scopes import MODULE
 
 
 def _scaled(K: control.StateSpace, factor: float) -> control.StateSpace:
     return control.ss(K.A, K.B, factor * np.asarray(K.C), factor * np.asarray(K.D))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def hdd_lmi(hdd_plant):
     return hinfsyn_lmi(hdd_plant)
 
@@ -87,7 +88,7 @@ slycot = pytest.importorskip("slycot")
 riccati = pytest.importorskip("dostudy.synthesis.riccati")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=MODULE)
 def regularized_hdd(hdd_plant):
     return riccati.regularize(hdd_plant, 1e-4)
 
