@@ -9,26 +9,11 @@ from numpy.testing import assert_allclose
 
 from dostudy.do import CompensatorSpec, allpass_inverse, conventional_do, do_controller
 from dostudy.errors import InvalidParameterError, NotSISOError
-from dostudy.lti import freqresp
-from dostudy.models import ModelType, classify, hdd_models, sp_weight
-from dostudy.servo import STRUCTURES, ServoLoop, outer_loop, servo_loop
+from dostudy.models import ModelType, classify, sp_weight
+from dostudy.servo import STRUCTURES, ServoLoop, servo_loop
 from dostudy.synthesis import design_q
 from tests.scopes import MODULE
-
-
-def fhz(sys, f_hz):
-    """Frequency response at f [Hz]."""
-    return freqresp(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
-
-
-@pytest.fixture(scope=MODULE)
-def hdd():
-    return hdd_models()
-
-
-@pytest.fixture(scope=MODULE)
-def outer(hdd):
-    return outer_loop(hdd.P_n, hdd.P_id)
+from tests.servo.helpers import fhz
 
 
 def test_closed_loop_no_do_matches_feedback(hdd, outer):

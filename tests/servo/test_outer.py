@@ -8,25 +8,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from dostudy.errors import InvalidParameterError, ModelError
-from dostudy.lti import LoopMargins, freqresp, loop_margins
-from dostudy.models import hdd_models
+from dostudy.lti import LoopMargins, loop_margins
 from dostudy.servo import outer_loop, physical_realization
-from tests.scopes import MODULE
-
-
-def fhz(sys, f_hz):
-    """Frequency response at f [Hz]."""
-    return freqresp(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
-
-
-@pytest.fixture(scope=MODULE)
-def hdd():
-    return hdd_models()
-
-
-@pytest.fixture(scope=MODULE)
-def outer(hdd):
-    return outer_loop(hdd.P_n, hdd.P_id)
+from tests.servo.helpers import fhz
 
 
 def test_outer_loop_crossover_960_hz(outer, hdd):

@@ -22,17 +22,7 @@ from dostudy.synthesis.plant import (
     fictitious_plant,
     generalized_plant,
 )
-
-W = np.geomspace(1e-2, 1e7, 300)
-
-
-def freqresp(sys, w=W):
-    return np.array([np.asarray(sys(1j * wk)).reshape(-1) for wk in w])
-
-
-def assert_same_frf(a, b, w=W, rtol=1e-7):
-    fa, fb = freqresp(a, w), freqresp(b, w)
-    assert_allclose(fa, fb, rtol=rtol, atol=1e-12 * np.max(np.abs(fb)))
+from tests.frf import assert_same_frf
 
 
 def test_hdd_fictitious_plant_is_P_r():
