@@ -9,7 +9,7 @@ import numpy as np
 
 from .params import WeightSpec, load_weight_specs
 
-__all__ = ["sp_weight", "weight_from_spec", "table2_weights"]
+__all__ = ["sp_weight", "weight_from_spec", "table2_weights", "sensor_noise_weight"]
 
 
 def sp_weight(M_db: float, A_db: float, wb_hz: float, n: int = 1) -> control.TransferFunction:
@@ -72,3 +72,46 @@ def table2_weights() -> tuple[control.TransferFunction, control.TransferFunction
     """``(W1, W2)`` of Table 2 (read from the shipped ``weights_table2.toml``)."""
     s1, s2 = load_weight_specs()
     return weight_from_spec(s1), weight_from_spec(s2)
+
+
+def sensor_noise_weight(gain: float, corner_hz: float, hf_ratio: float) -> control.TransferFunction:
+    """Sensor-noise weight of the noise-aware Q design (an extension of eq. 12).
+
+    ``Wn(s) = gain (s / w_a + 1) / (s / (hf_ratio w_a) + 1)`` with ``w_a = 2 pi corner_hz``:
+    ``gain`` at low frequency, rising by 20 dB/decade above ``corner_hz`` to
+    ``gain * hf_ratio`` (the shape of position noise seen through ``P_n^-1``, which rises
+    with frequency, bounded so that the weight stays proper).
+
+    Parameters
+    ----------
+    gain : float
+        Low-frequency level ``|Wn(0)|`` [-] (relative to the unit disturbance ``w``), > 0.
+    corner_hz : float
+        Frequency where the weight starts to rise [Hz], > 0.
+    hf_ratio : float
+        ``|Wn(j inf)| / |Wn(0)|`` [-], >= 1 (1 gives the constant ``gain``).
+
+    Raises
+    ------
+    InvalidParameterError
+        A non-finite or non-positive value, or ``hf_ratio < 1``.
+
+    Examples
+    --------
+    >>> from dostudy.models.weights import sensor_noise_weight
+    >>> Wn = sensor_noise_weight(1e-2, 2.0e4, 100.0)
+    >>> round(float(abs(Wn(0))), 6), round(float(abs(Wn(1e12j))), 4)
+    (0.01, 1.0)
+    """
+    from ..errors import InvalidParameterError
+    from ..validation import check_positive
+
+    g = check_positive("gain", gain)
+    fa = check_positive("corner_hz", corner_hz)
+    r = check_positive("hf_ratio", hf_ratio)
+    if r < 1.0:
+        raise InvalidParameterError(f"hf_ratio must be >= 1 (the weight rises or stays flat), got {r}")
+    if r == 1.0:
+        return control.tf([g], [1.0])
+    wa = 2.0 * math.pi * fa
+    return control.tf([g / wa, g], [1.0 / (r * wa), 1.0])

@@ -17,7 +17,7 @@ import control
 import numpy as np
 
 from ..errors import InvalidParameterError, VerificationError
-from ..lti.hinfnorm import spectral_abscissa
+from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from ..lti.realize import cascade_realization
 from ..models.classify import mirrored_model
 from .lmi import HinfSynResult, hinfsyn_lmi, make_options
@@ -61,11 +61,20 @@ class QDesign:
     fictitious_plant : control.StateSpace
         ``P = P_id P_n^-1`` (minimal).
     plant : GeneralizedPlant
-        Eq. (12).
+        The plant ``Q`` was synthesized on: eq. (12), or eq. (12) with the sensor-noise
+        input when ``sensor_noise`` is given (``gamma`` is the norm of its closed loop).
     synthesis : HinfSynResult
         The LMI synthesis result (``gamma_opt``, times, conditioning, ...).
     theorem1 : Theorem1Check
         Stability of the loop between ``P`` and ``Q``.
+    objective_gamma : float
+        ``||[W1 E; W2 U]||_inf`` of eq. (12) with this ``Q``, recomputed on the paper's
+        plant (the ``w`` channel only) independently of the synthesis.  Equal to ``gamma``
+        up to verification tolerance for the paper's design; with a sensor-noise weight
+        ``gamma`` bounds the augmented problem and ``objective_gamma`` is what the noise
+        awareness costs in the paper's objective.
+    sensor_noise : control.TransferFunction or None
+        The sensor-noise weight ``Wn`` the Q was designed with (``None``: eq. 12).
     stable_q_fallback : bool
         ``stable_q="prefer"`` found no stable Q on the synthesis ladder and the unconstrained
         design was returned (read from ``synthesis.diagnostics``).
@@ -78,6 +87,8 @@ class QDesign:
     plant: GeneralizedPlant
     synthesis: HinfSynResult
     theorem1: Theorem1Check
+    objective_gamma: float = float("nan")
+    sensor_noise: object = None
 
     @property
     def stable_q_fallback(self) -> bool:
@@ -157,6 +168,7 @@ def design_q(
     cancel_rtol: float = CANCEL_RTOL,
     stable_q: str = "prefer",
     inverse_model: str = "exact",
+    sensor_noise=None,
     **synthesis_options,
 ) -> QDesign:
     """Design the all-stabilizing Q filter of Kim & Suh (2020) for ``P = P_id P_n^-1``.
@@ -221,8 +233,11 @@ def design_q(
     nominal = mirrored_model(P_n) if inverse_model == "allpass" else P_n
     P = fictitious_plant(P_id, nominal, cancel_rtol=cancel_rtol)
     G = generalized_plant(P, W1, W2)
-    res = _synthesize_q(G, stable_q, synthesis_options)
+    G_design = G if sensor_noise is None else generalized_plant(P, W1, W2, Wn=sensor_noise)
+    res = _synthesize_q(G_design, stable_q, synthesis_options)
     Q = res.K
+    # the paper's objective, rebuilt on eq. (12) itself (not the synthesis's own report)
+    objective_gamma = float(hinf_norm(G.lft(Q)))
     th = theorem1_check(P, Q)
     if not th.stable:
         raise VerificationError(
@@ -235,7 +250,9 @@ def design_q(
         Q_shifted=res.K_shifted,
         gamma=res.gamma,
         fictitious_plant=P,
-        plant=G,
+        plant=G_design,
         synthesis=res,
         theorem1=th,
+        objective_gamma=objective_gamma,
+        sensor_noise=sensor_noise,
     )

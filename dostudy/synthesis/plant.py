@@ -369,7 +369,7 @@ def _siso_mats(sys, name):
     return _mat(r.A, n, n), _mat(r.B, n, 1), _mat(r.C, 1, n), _mat(r.D, 1, 1)
 
 
-def generalized_plant(P, W1, W2) -> GeneralizedPlant:
+def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
     """The generalized plant of eq. (12) for the fictitious plant ``P`` and weights ``W1``, ``W2``.
 
     With ``x = [x_p; x_W1; x_W2]`` (eqs. 6-11)::
@@ -385,12 +385,20 @@ def generalized_plant(P, W1, W2) -> GeneralizedPlant:
         Proper SISO fictitious plant ``P_id P_n^-1`` (a StateSpace is used as given).
     W1, W2 : control.TransferFunction or control.StateSpace or float
         Proper SISO weights of any order (0 = static gain).
+    Wn : control.TransferFunction or control.StateSpace or float, optional
+        Sensor-noise weight (an extension, not in the paper): a second exogenous input ``n``
+        enters the measurement as ``y = P (w - u_Q) + u_Q + Wn n``.  The paper's problem has
+        ``D21 = D_p`` (zero for the strictly proper HDD ``P``), so nothing in eq. (12) bounds
+        ``Q`` where ``P`` is small: at high frequency ``E -> 1`` and ``U -> 0`` whatever ``Q``
+        does, and near ``gamma_opt`` the synthesis returns ``Q(inf) != 0`` with poles at GHz.
+        With ``Wn`` the map ``n -> z2 = -W2 Q/(1 - Q + Q P) Wn`` bounds ``Q`` there, and
+        ``D21 = [D_p, Wn(inf)]`` makes the problem regular.  Default ``None``: eq. (12).
 
     Returns
     -------
     GeneralizedPlant
-        ``sys`` has inputs ``['w', 'u_Q']``, outputs ``['z1', 'z2', 'y']``,
-        ``nw = nu = ny = 1``, ``nz = 2``.
+        ``sys`` has inputs ``['w', 'u_Q']`` (``['w', 'n', 'u_Q']`` with ``Wn``), outputs
+        ``['z1', 'z2', 'y']``, ``nu = ny = 1``, ``nz = 2``, ``nw = 1`` (2 with ``Wn``).
 
     Raises
     ------
@@ -431,8 +439,21 @@ def generalized_plant(P, W1, W2) -> GeneralizedPlant:
     Dm = np.block([[D11, D12], [D21, D22]])
     states = [f"xp[{i}]" for i in range(npn)] + [f"xW1[{i}]" for i in range(n1)]
     states += [f"xW2[{i}]" for i in range(n2)]
+    if Wn is None:
+        sys = control.ss(
+            A, Bm, Cm, Dm, inputs=["w", "u_Q"], outputs=["z1", "z2", "y"], states=states, name="eq12"
+        )
+        return GeneralizedPlant(sys, nw=1, nu=1, nz=2, ny=1)
+    # the noise input n goes through the states of Wn into y only (column between w and u_Q)
+    An, Bn, Cn, Dn = _siso_mats(Wn, "Wn")
+    nn = An.shape[0]
+    A = scipy.linalg.block_diag(A, An) if n + nn else np.zeros((0, 0))
+    Bm = np.block([[Bw, np.zeros((n, 1)), Bu], [np.zeros((nn, 1)), Bn, np.zeros((nn, 1))]])
+    Cm = np.block([[Cz, np.zeros((2, nn))], [Cy, Cn]])
+    Dm = np.block([[D11, np.zeros((2, 1)), D12], [D21, Dn, np.array([[D22.item()]])]])
+    states += [f"xWn[{i}]" for i in range(nn)]
     sys = control.ss(
-        A, Bm, Cm, Dm, inputs=["w", "u_Q"], outputs=["z1", "z2", "y"], states=states, name="eq12"
+        A, Bm, Cm, Dm, inputs=["w", "n", "u_Q"], outputs=["z1", "z2", "y"], states=states, name="eq12_noise"
     )
-    return GeneralizedPlant(sys, nw=1, nu=1, nz=2, ny=1)
+    return GeneralizedPlant(sys, nw=2, nu=1, nz=2, ny=1)
 

@@ -288,15 +288,12 @@ def pes_comparison(
     ``study.interpretation``.
     """
     it = study.interpretation
+    # every option that changes a design or the disturbance (not the accumulation/reference)
+    design_key = tuple(
+        (k, v) for k, v in asdict(it).items() if k not in ("accumulation", "reference")
+    )
     f, psd, analytic = _pes_spectra(
-        it.metric_loop,
-        it.structure,
-        it.baseline_rule,
-        it.disturbance,
-        float(fs_hz),
-        float(duration_s),
-        int(seed),
-        int(nperseg),
+        design_key, float(fs_hz), float(duration_s), int(seed), int(nperseg)
     )
     acc = {k: accumulated_pes(f, p, accumulation=it.accumulation) for k, p in psd.items()}
     ref = "none" if it.reference == "no_do" else "conventional"
@@ -321,11 +318,11 @@ def pes_comparison(
 
 
 @functools.lru_cache(maxsize=32)
-def _pes_spectra(metric_loop, structure, baseline_rule, disturbance, fs_hz, duration_s, seed, nperseg):
+def _pes_spectra(design_key, fs_hz, duration_s, seed, nperseg):
     """Welch PSDs and exact variances of ``y`` for the three designs (cached per design set)."""
-    study = build_study(
-        metric_loop=metric_loop, structure=structure, baseline_rule=baseline_rule, disturbance=disturbance
-    )
+    opts = dict(design_key)
+    study = build_study(**opts)
+    disturbance = opts["disturbance"]
     n = simulation.time_vector(duration_s, fs_hz).size
     d = simulation.random_disturbance(n, fs_hz, kind=disturbance, seed=seed)
     psd, analytic = {}, {}

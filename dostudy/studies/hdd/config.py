@@ -69,6 +69,19 @@ class StudyConfig:
         Grid of the improvement-band search ``(f_min [Hz], f_max [Hz], points)``.
     paper_S_band_hz, paper_T_band_hz : (float, float)
         The bands the paper reports for ``u_Pin/d`` and ``y/d`` [Hz] (Section 4).
+    noise_weight_gains : tuple of float
+        The ladder of sensor-noise weight levels tried, in increasing order, after the
+        paper's own problem when the study picks its realizable Q (:mod:`.design_level`).
+    noise_weight_corner_hz, noise_weight_hf_ratio : float
+        Shape of the sensor-noise weight: flat up to the corner [Hz], then rising by
+        20 dB/decade to ``hf_ratio`` times its low-frequency level [-].
+    q_rolloff_hz, q_rolloff_max_db : float
+        Realizability rule, part 1: ``|Q| <= q_rolloff_max_db`` [dB] from ``q_rolloff_hz``
+        [Hz] to 1000 times that, and ``Q`` stable.
+    cdo_excess_band_hz, cdo_excess_max_db : (float, float), float
+        Realizability rule, part 2: on this band [Hz] ``|C_DO|`` exceeds the outer
+        controller's ``|C|`` by at most ``cdo_excess_max_db`` [dB] (60 dB: a factor 1000 in
+        the current commanded from sensor noise), and ``|C_DO|`` does not rise above 1 MHz.
 
     Examples
     --------
@@ -105,6 +118,13 @@ class StudyConfig:
     band_grid_hz: tuple[float, float, int] = (1.0, 1.0e5, 3000)
     paper_S_band_hz: tuple[float, float] = (500.0, 3000.0)
     paper_T_band_hz: tuple[float, float] = (430.0, 3000.0)
+    noise_weight_gains: tuple[float, ...] = (1e-4, 1e-3, 3e-3, 1e-2, 3e-2)
+    noise_weight_corner_hz: float = 2.0e4
+    noise_weight_hf_ratio: float = 100.0
+    q_rolloff_hz: float = 1.0e6
+    q_rolloff_max_db: float = -20.0
+    cdo_excess_band_hz: tuple[float, float] = (1.0e5, 1.0e6)
+    cdo_excess_max_db: float = 60.0
 
     def __post_init__(self) -> None:
         a = check_finite("alpha", self.alpha)
@@ -112,7 +132,7 @@ class StudyConfig:
             raise InvalidParameterError(f"alpha must lie in [0, 1] (eq. 22), got {a!r}")
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 - frozen dataclass
         set_("alpha", a)
-        for k in ("tau_bounds_hz", "zeta_bounds", "paper_S_band_hz", "paper_T_band_hz"):
+        for k in ("tau_bounds_hz", "zeta_bounds", "paper_S_band_hz", "paper_T_band_hz", "cdo_excess_band_hz"):
             set_(k, _pair(k, getattr(self, k)))
         for k in ("optimizer_n_tau", "optimizer_n_zeta", "optimizer_n_starts", "optimizer_local_maxfev",
                   "seed", "welch_nperseg"):
@@ -121,8 +141,27 @@ class StudyConfig:
                 raise InvalidParameterError(f"{k} must be >= {0 if k == 'seed' else 1}, got {v}")
             set_(k, v)
         for k in ("outer_crossover_hz", "regulator_zeta", "estimator_ratio", "estimator_zeta", "w1_cutoff_hz",
-                  "fs_hz", "pes_duration_s", "fig9_duration_s"):
+                  "fs_hz", "pes_duration_s", "fig9_duration_s", "noise_weight_corner_hz",
+                  "noise_weight_hf_ratio", "q_rolloff_hz"):
             set_(k, check_positive(k, getattr(self, k)))
+        set_("q_rolloff_max_db", check_finite("q_rolloff_max_db", self.q_rolloff_max_db))
+        set_("cdo_excess_max_db", check_finite("cdo_excess_max_db", self.cdo_excess_max_db))
+        try:
+            gains = tuple(check_positive("noise_weight_gains[i]", g) for g in self.noise_weight_gains)
+        except TypeError as exc:
+            raise InvalidParameterError(
+                f"noise_weight_gains must be a sequence of positive numbers, got {self.noise_weight_gains!r}"
+            ) from exc
+        if not gains or any(b <= a for a, b in zip(gains, gains[1:], strict=False)):
+            raise InvalidParameterError(
+                "noise_weight_gains must be non-empty and strictly increasing, "
+                f"got {self.noise_weight_gains!r}"
+            )
+        set_("noise_weight_gains", gains)
+        if self.noise_weight_hf_ratio < 1.0:
+            raise InvalidParameterError(
+                f"noise_weight_hf_ratio must be >= 1, got {self.noise_weight_hf_ratio}"
+            )
         if self.fig9_hold not in ("foh", "zoh"):
             raise InvalidParameterError(f"fig9_hold must be 'foh' or 'zoh', got {self.fig9_hold!r}")
         if self.estimator_ratio <= 1.0:

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import control
 
 from ...do.conventional import conventional_do
-from ...do.metric import CompensatorOptimum, optimize_compensator
+from ...do.metric import CompensatorOptimum, nyquist_metrics, optimize_compensator
 from ...do.observer import DisturbanceObserver, do_controller
+from ...errors import VerificationError
 from ...lti.convert import relative_degree
 from ...models.hdd import HDDModels, hdd_models
 from ...models.weights import table2_weights
@@ -24,9 +25,10 @@ from ...servo.loop import ServoLoop, servo_loop
 from ...servo.outer import OuterLoop, outer_loop
 from ...synthesis.design import QDesign, design_q
 from .config import CONFIG
+from .design_level import DESIGN_LEVEL_PAPER, Realizability, noise_weight, realizability
 from .interpretation import Interpretation
 
-__all__ = ["Study", "build_study"]
+__all__ = ["Study", "build_study", "design_level_check", "realizable_level", "noise_gain_of"]
 
 
 @dataclass(frozen=True)
@@ -83,16 +85,17 @@ def _base():
     return m, W1, W2, outer
 
 
-@functools.lru_cache(maxsize=1)
-def _q_design() -> QDesign:
+@functools.lru_cache(maxsize=16)
+def _q_design(noise_gain: float = DESIGN_LEVEL_PAPER) -> QDesign:
     m, W1, W2, _ = _base()
-    return design_q(m.P_id, m.P_n, W1, W2)
+    return design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(noise_gain))
 
 
-@functools.lru_cache(maxsize=4)
-def _proposed(metric_loop: str, structure: str) -> tuple[CompensatorOptimum, DisturbanceObserver]:
+@functools.lru_cache(maxsize=32)
+def _proposed(metric_loop: str, structure: str, noise_gain: float = DESIGN_LEVEL_PAPER
+              ) -> tuple[CompensatorOptimum, DisturbanceObserver]:
     m, _, _, outer = _base()
-    qd = _q_design()
+    qd = _q_design(noise_gain)
     Pid_ss = control.ss(m.P_id)
 
     def open_loop(Ccomp):
@@ -117,10 +120,55 @@ def _proposed(metric_loop: str, structure: str) -> tuple[CompensatorOptimum, Dis
     return opt, do_controller(qd, m.P_n, compensator=opt.compensator)
 
 
-@functools.lru_cache(maxsize=4)
-def _stability_limit(structure: str) -> StabilityLimit:
+def design_level_check(noise_gain: float) -> Realizability:
+    """The realizability rule (:mod:`.design_level`) at one level, with the default realization.
+
+    The DO is realized as the study's default does (compensator of eq. 23 on the total loop,
+    parallel wiring), because the rule judges ``C_DO`` and the compensator shapes it.
+    """
+    _, _, _, outer = _base()
+    _, do = _proposed("total", "parallel", float(noise_gain))
+    return realizability(_q_design(float(noise_gain)), do, outer.C, noise_gain=noise_gain)
+
+
+@functools.lru_cache(maxsize=1)
+def realizable_level() -> float:
+    """The noise gain of the study's default Q: the first level of the ladder that passes.
+
+    The paper's own problem is tried first, then ``CONFIG.noise_weight_gains`` in order.
+
+    Raises
+    ------
+    VerificationError
+        No level passes the rule (then relax the thresholds in :class:`~.config.StudyConfig`
+        or extend the ladder); the message lists why each level failed.
+    """
+    failures = []
+    for g in (DESIGN_LEVEL_PAPER, *CONFIG.noise_weight_gains):
+        r = design_level_check(g)
+        if r.passes:
+            return float(g)
+        failures.append(f"level {g:g}: " + "; ".join(r.reasons))
+    raise VerificationError("no design level passes the realizability rule: " + " | ".join(failures))
+
+
+def noise_gain_of(design_level: str) -> float:
+    """The sensor-noise gain of a ``design_level`` option (``"paper"`` -> 0)."""
+    return DESIGN_LEVEL_PAPER if design_level == "paper" else realizable_level()
+
+
+@functools.lru_cache(maxsize=8)
+def _stability_limit(structure: str, family: str = "butterworth") -> StabilityLimit:
     m, _, _, outer = _base()
-    return conventional_do_stability_limit(m.P_n, m.P_id, outer.C, structure=structure)
+    return conventional_do_stability_limit(m.P_n, m.P_id, outer.C, structure=structure, family=family)
+
+
+@functools.lru_cache(maxsize=16)
+def _equal_r1(target_r1: float, family: str, structure: str):
+    from .baseline import equal_r1_bandwidth  # baseline builds on the analyses, which build on this module
+
+    m, _, _, outer = _base()
+    return equal_r1_bandwidth(m.P_n, m.P_id, outer.C, target_r1, family=family, structure=structure)
 
 
 def build_study(**interpretation) -> Study:
@@ -143,18 +191,25 @@ def build_study(**interpretation) -> Study:
     """
     it = Interpretation.of(**interpretation)
     m, W1, W2, outer = _base()
-    opt, prop = _proposed(it.metric_loop, it.structure)
-    lim = _stability_limit(it.structure)
-    bw = baseline_bandwidth(
-        it.baseline_rule,
-        w1_cutoff_hz=CONFIG.w1_cutoff_hz,
-        outer_crossover_hz=outer.crossover_hz,
-        stability_limit_hz=lim.limit_hz,
-    )
-    conv = conventional_do(m.P_n, bandwidth_hz=bw)
+    gain = noise_gain_of(it.design_level)
+    opt, prop = _proposed(it.metric_loop, it.structure, gain)
+    lim = _stability_limit(it.structure, it.baseline_family)
+    proposed_loop = servo_loop(m.P_id, outer.C, prop, structure=it.structure)
+    if it.baseline_rule == "equal_r1":
+        # same robustness as the proposed DO: the total loop's distance to -1 matched
+        target = nyquist_metrics(proposed_loop.L_total).r1
+        bw = _equal_r1(float(target), it.baseline_family, it.structure).bandwidth_hz
+    else:
+        bw = baseline_bandwidth(
+            it.baseline_rule,
+            w1_cutoff_hz=CONFIG.w1_cutoff_hz,
+            outer_crossover_hz=outer.crossover_hz,
+            stability_limit_hz=lim.limit_hz,
+        )
+    conv = conventional_do(m.P_n, bandwidth_hz=bw, family=it.baseline_family)
     cls = {
         "none": servo_loop(m.P_id, outer.C),
         "conventional": servo_loop(m.P_id, outer.C, conv, structure=it.structure),
-        "proposed": servo_loop(m.P_id, outer.C, prop, structure=it.structure),
+        "proposed": proposed_loop,
     }
-    return Study(m, W1, W2, outer, _q_design(), opt, prop, conv, bw, lim, cls, it)
+    return Study(m, W1, W2, outer, _q_design(gain), opt, prop, conv, bw, lim, cls, it)
