@@ -1,0 +1,263 @@
+"""Robustness maps: one metric of each design over the perturbed resonance of ``P_r``.
+
+Draws the tidy frame of :func:`dostudy.studies.hdd.robustness.robustness_map` (columns
+``design``, ``resonance_hz`` [Hz], ``damping_ratio`` [-], ``resonance_scale``,
+``damping_scale``, ``stable`` and the metric columns); it computes nothing.  Like
+:mod:`.plotting`, figures are :class:`matplotlib.figure.Figure` objects built without
+``pyplot``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..errors import InvalidParameterError, OptionalDependencyError
+
+try:
+    from matplotlib import colors as mcolors
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch, Rectangle
+    from matplotlib.ticker import FormatStrFormatter
+except ImportError as exc:  # pragma: no cover - exercised only without matplotlib
+    Figure = None
+    _MPL_IMPORT_ERROR: ImportError | None = exc
+else:
+    _MPL_IMPORT_ERROR = None
+
+__all__ = ["DESIGN_COLOURS", "MAP_METRICS", "design_colour", "robustness_map_figure"]
+
+#: Fixed colours of the study's designs (no DO, conventional DO, proposed DO).
+DESIGN_COLOURS = {"none": "#4d4d4d", "conventional": "#1f77b4", "proposed": "#d62728"}
+
+#: Metric column -> (colour-bar label (mathtext), colour map; ``viridis``: bright = better).
+MAP_METRICS = {
+    "r1": (r"$r_1 = \min_\omega\,|1 + L_{\mathrm{total}}|$ [-]", "viridis"),
+    "gm_db": (r"gain margin of $L_{\mathrm{total}}$ [dB]", "viridis"),
+    "pm_deg": (r"phase margin of $L_{\mathrm{total}}$ [deg]", "viridis"),
+    "pes_variance": (r"PES variance $\sigma_y^2$ [rad$^2$]", "viridis_r"),
+    "pes_improvement_pct": (
+        r"PES improvement $1 - \sigma_y^2/\sigma_{y,\mathrm{ref}}^2$ [%]",
+        "RdBu",
+    ),
+}
+
+_REQUIRED = ("design", "resonance_hz", "damping_ratio", "resonance_scale", "damping_scale", "stable")
+_UNSTABLE_HATCH = "xxx"
+_NONFINITE_HATCH = "..."
+
+
+def _require_mpl() -> None:
+    if _MPL_IMPORT_ERROR is not None:
+        raise OptionalDependencyError(
+            f"dostudy.io.maps needs matplotlib (pip install 'matplotlib==3.11.2'): {_MPL_IMPORT_ERROR}"
+        )
+
+
+def design_colour(name: str) -> str:
+    """The colour of a design: its entry of :data:`DESIGN_COLOURS`, by prefix (``"proposed (total)"``)."""
+    for key, c in DESIGN_COLOURS.items():
+        if name == key or name.startswith(key):
+            return c
+    return "black"
+
+
+def _edges(x: np.ndarray, log: bool) -> np.ndarray:
+    """Cell edges around sorted centres (geometric midpoints on a log axis)."""
+    if x.size == 1:
+        return x * np.array([0.95, 1.05])
+    t = np.log(x) if log else x
+    mid = 0.5 * (t[1:] + t[:-1])
+    e = np.concatenate([[t[0] - (mid[0] - t[0])], mid, [t[-1] + (t[-1] - mid[-1])]])
+    return np.exp(e) if log else e
+
+
+def robustness_map_figure(
+    frame: pd.DataFrame,
+    metric: str = "r1",
+    designs: Sequence[str] | None = None,
+    *,
+    layout: str = "row",
+    title: str | None = None,
+    panel_size: tuple[float, float] = (3.2, 2.8),
+) -> Figure:
+    """One heat map of ``metric`` per design over resonance frequency and damping ratio.
+
+    All panels share one colour scale (over the stable, finite cells of every drawn
+    design).  Cells whose loop is not internally stable are hatched ``xxx`` on grey, cells
+    with a non-finite value on a stable loop (e.g. ``gm_db = inf``: no phase crossover)
+    hatched ``...``; the legend says so.  The nominal plant (both scale factors 1) is marked
+    with a white star.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        :attr:`dostudy.studies.hdd.robustness.RobustnessMap.frame`.
+    metric : str
+        A column of :data:`MAP_METRICS`: ``"r1"`` [-], ``"gm_db"`` [dB], ``"pm_deg"`` [deg],
+        ``"pes_variance"`` [rad^2], ``"pes_improvement_pct"`` [%].
+    designs : sequence of str, optional
+        Designs to draw, in order (default: every design of the frame, in frame order).
+    layout : {"row", "column"}
+        Panels side by side or stacked.
+    title : str, optional
+    panel_size : (float, float)
+        Width and height of one panel [inch].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Axes: one per panel, then the colour bar.
+
+    Raises
+    ------
+    InvalidParameterError
+        Missing columns, unknown metric, layout or design, or a grid with duplicate points.
+
+    Examples
+    --------
+    >>> from dostudy.studies.hdd import build_study
+    >>> from dostudy.studies.hdd.robustness import robustness_map
+    >>> rm = robustness_map(build_study(), n_resonance=3, n_damping=3)  # doctest: +SKIP
+    >>> fig = robustness_map_figure(rm.frame, "pm_deg")  # doctest: +SKIP
+    >>> len(fig.axes)  # doctest: +SKIP
+    4
+    """
+    _require_mpl()
+    if not isinstance(frame, pd.DataFrame) or frame.empty:
+        raise InvalidParameterError("frame must be a non-empty DataFrame (RobustnessMap.frame)")
+    missing = [c for c in _REQUIRED if c not in frame.columns]
+    if missing:
+        raise InvalidParameterError(f"frame lacks column(s) {missing}; give RobustnessMap.frame")
+    if metric not in MAP_METRICS:
+        raise InvalidParameterError(f"unknown metric {metric!r}; choose one of {sorted(MAP_METRICS)}")
+    if metric not in frame.columns:
+        raise InvalidParameterError(
+            f"frame has no column {metric!r} (pes_improvement_pct needs a reference design)"
+        )
+    if layout not in ("row", "column"):
+        raise InvalidParameterError(f"layout must be 'row' or 'column', got {layout!r}")
+    present = list(dict.fromkeys(frame["design"]))
+    names = present if designs is None else list(designs)
+    unknown = [d for d in names if d not in present]
+    if unknown or not names:
+        raise InvalidParameterError(f"designs {unknown or names!r} not in the frame; it holds {present}")
+    label, cmap_name = MAP_METRICS[metric]
+
+    f_c = np.sort(frame["resonance_hz"].unique())
+    z_c = np.sort(frame["damping_ratio"].unique())
+    grids = {}
+    for d in names:
+        sub = frame[frame["design"] == d]
+        if sub.duplicated(["resonance_hz", "damping_ratio"]).any():
+            raise InvalidParameterError(f"design {d!r} has duplicate grid points: one row per point expected")
+        V = np.full((z_c.size, f_c.size), np.nan)  # nan only marks cells without data (drawn blank)
+        S = np.zeros_like(V, dtype=bool)
+        i = np.searchsorted(z_c, sub["damping_ratio"].to_numpy())
+        j = np.searchsorted(f_c, sub["resonance_hz"].to_numpy())
+        V[i, j] = sub[metric].to_numpy(dtype=float)
+        S[i, j] = sub["stable"].to_numpy(dtype=bool)
+        has = np.zeros_like(S)
+        has[i, j] = True
+        grids[d] = (V, S, has)
+    vals = np.concatenate([V[S & np.isfinite(V)] for V, S, _ in grids.values()])
+    vmin, vmax = (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
+    if vmin == vmax:
+        vmin, vmax = vmin - 0.5, vmax + 0.5
+    if metric == "pes_improvement_pct" and vmin < 0.0 < vmax:
+        norm = mcolors.TwoSlopeNorm(vcenter=0.0, vmin=vmin, vmax=vmax)
+    else:
+        norm = mcolors.Normalize(vmin=vmin, vmax=vmax)
+
+    n = len(names)
+    w, h = panel_size
+    rows, cols = (1, n) if layout == "row" else (n, 1)
+    fig = Figure(figsize=(w * cols + 1.2, h * rows + (0.5 if title else 0.2)), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False).ravel())
+    fe, ze = _edges(f_c, log=False), _edges(z_c, log=True)
+    nom = frame.iloc[0]
+    f_nom = float(nom["resonance_hz"] / nom["resonance_scale"])
+    z_nom = float(nom["damping_ratio"] / nom["damping_scale"])
+    mesh = None
+    any_unstable = any_nonfinite = False
+    for ax, d in zip(axes, names, strict=True):
+        V, S, has = grids[d]
+        show = np.ma.masked_where(~(S & np.isfinite(V)), V)
+        mesh = ax.pcolormesh(fe, ze, show, cmap=cmap_name, norm=norm, shading="flat")
+        for (i, j), stable in np.ndenumerate(S):
+            if not has[i, j]:
+                continue
+            bad_value = stable and not np.isfinite(V[i, j])
+            if stable and not bad_value:
+                continue
+            any_unstable |= not stable
+            any_nonfinite |= bad_value
+            ax.add_patch(
+                Rectangle(
+                    (fe[j], ze[i]),
+                    fe[j + 1] - fe[j],
+                    ze[i + 1] - ze[i],
+                    facecolor="0.85" if not stable else "white",
+                    edgecolor="0.3",
+                    linewidth=0.0,
+                    hatch=_UNSTABLE_HATCH if not stable else _NONFINITE_HATCH,
+                )
+            )
+        ax.plot(
+            [f_nom],
+            [z_nom],
+            marker="*",
+            markersize=11,
+            color="white",
+            markeredgecolor="black",
+            linestyle="none",
+        )
+        ax.set_yscale("log")
+        ax.set_xlim(fe[0], fe[-1])
+        ax.set_ylim(ze[0], ze[-1])
+        ax.set_title(d, color=design_colour(d))
+        ax.set_xlabel("resonance frequency [Hz]")
+        ax.set_ylabel("damping ratio [-]")
+        ax.ticklabel_format(axis="x", style="plain", useOffset=False)
+        ax.yaxis.set_major_formatter(FormatStrFormatter("%.3g"))
+        ax.yaxis.set_minor_formatter(FormatStrFormatter("%.3g"))
+    for ax in axes:
+        ax.label_outer()
+    cbar = fig.colorbar(mesh, ax=list(axes), label=label, shrink=0.95)
+    cbar.ax.tick_params(labelsize="small")
+    handles = [
+        Line2D(
+            [],
+            [],
+            marker="*",
+            markersize=10,
+            color="white",
+            markeredgecolor="black",
+            linestyle="none",
+            label=rf"nominal ($f_n$ = {f_nom:.0f} Hz, $\zeta_n$ = {z_nom:.3g})",
+        )
+    ]
+    if any_unstable:
+        handles.append(Patch(facecolor="0.85", edgecolor="0.3", hatch=_UNSTABLE_HATCH, label="unstable"))
+    if any_nonfinite:
+        handles.append(
+            Patch(
+                facecolor="white",
+                edgecolor="0.3",
+                hatch=_NONFINITE_HATCH,
+                label="stable, value not finite (e.g. no phase crossover)",
+            )
+        )
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncols=len(handles) if layout == "row" else 1,
+        fontsize="small",
+        frameon=False,
+    )
+    if title:
+        fig.suptitle(title)
+    return fig
