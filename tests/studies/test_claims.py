@@ -27,7 +27,8 @@ REQUIRED = [
 CHECKS = [
     "outer-loop crossover of P_id C",
     "gamma: the LMI design against the Riccati reference",
-    "every loop internally stable (no DO, conventional, proposed)",
+    "every servo loop internally stable (no DO, conventional, proposed; full interconnection)",
+    "the study's Q is realizable by the stated rule",
     "Q(0) and the residual bound at DC",
 ]
 
@@ -60,9 +61,9 @@ def test_statuses_follow_the_rules_of_the_rows(table):
     st = dict(zip(table["claim"], table["status"], strict=True))
     assert st["order of Q"] == "reproduced" and st["order of the DO"] == "reproduced"
     assert st["|W1^-1| at 10 Hz"] == "reproduced"
-    # the default reference is the outer loop alone: the band starts at DC, 9 octaves below 500 Hz
+    # against the conventional DO at equal r1 the band starts near DC, 8 octaves below 500 Hz
     assert st["u_Pin/d improved"] == "not reproduced"
-    # 61.8 % against 10.8 % is far beyond a factor 2: no longer "partly"
+    # about 60 % against 10.8 % is far beyond a factor 2: not "partly"
     assert st["accumulated PES improvement"] == "not reproduced"
     assert st["the stability guarantee covers the realized DO loop (every compensator)"] == "not reproduced"
     assert all(table.loc[table["kind"] == "check", "status"] == "pass")

@@ -111,8 +111,13 @@ def test_default_study_all_loops_internally_stable(study):
 
 
 def test_default_study_orders_and_crossover(study):
-    assert study.proposed.q_order == 6
-    assert study.proposed.order == 8
+    # Section 5.2's count, plus the state of the sensor-noise weight of the realizable Q
+    n_wn = 0 if study.q_design.sensor_noise is None else control.ss(study.q_design.sensor_noise).nstates
+    assert study.interpretation.design_level == "realizable" and n_wn == 1
+    assert study.proposed.q_order == 6 + n_wn
+    assert study.proposed.order == 8 + n_wn
+    paper = hdd.build_study(design_level="paper")
+    assert (paper.proposed.q_order, paper.proposed.order) == (6, 8)
     assert abs(study.outer.crossover_hz - 960.0) <= 9.6
 
 

@@ -1,8 +1,10 @@
 """The HDD study's headline numbers, pinned (issue: they were checked only by nbval, as text).
 
-Source of every value: the committed outputs of notebooks 04 and 05 (default interpretation,
-the claims table ``data/results/claims.csv``), recomputed here by the library.  Tolerances:
-band edges and percentages ``rtol = 1e-3`` (their printed precision), margins ``rtol = 1e-4``.
+``PAPER_READING`` is the reading the study used before the fair-comparison defaults (the
+paper-level Q, the metric on the DO loop, a 1 kHz conventional Q): its values come from the
+committed outputs of notebooks 04 and 05 of that version and pin that reading as a regression.
+Tolerances: band edges and percentages ``rtol = 1e-3`` (their printed precision), margins
+``rtol = 1e-4``.
 """
 
 import pytest
@@ -11,9 +13,13 @@ from numpy.testing import assert_allclose
 from dostudy.studies import hdd
 
 
+#: The earlier default reading, kept as a named alternative of every option.
+PAPER_READING = dict(design_level="paper", metric_loop="do", baseline_rule="w1_cutoff")
+
+
 @pytest.fixture(scope="module", params=["no_do", "conventional"])
 def headline(request):
-    return request.param, hdd.headline_figures(reference=request.param)
+    return request.param, hdd.headline_figures(reference=request.param, **PAPER_READING)
 
 
 PINNED = {
@@ -60,7 +66,7 @@ LOOPS = {
 
 
 def test_loop_margins_pinned():
-    table = hdd.loop_metrics(hdd.build_study()).set_index("loop")
+    table = hdd.loop_metrics(hdd.build_study(**PAPER_READING)).set_index("loop")
     assert set(table.index) == set(LOOPS)
     for loop, expected in LOOPS.items():
         row = table.loc[loop]

@@ -4,15 +4,19 @@
 * :mod:`.interpretation` -- the paper's open points as named options with their meanings;
 * :mod:`.pipeline` -- :func:`build_study`: the three designs and their servo loops;
 * :mod:`.analyses` -- Figures 5, 7-11, the PES comparison and the headline numbers;
+* :mod:`.design_level` -- the realizability rule that picks the study's Q;
+* :mod:`.baseline` -- the conventional DO at equal robustness, its trade-off and the paper-match search;
+* :mod:`.robustness` -- every design on perturbed plants (resonance and damping maps);
 * :mod:`.claims` -- every quantitative claim against its reproduction.
 """
 
-from . import claims
+from . import baseline, claims, design_level, robustness
 from .analyses import (
     MarginsHz,
     PESResult,
     accumulated_pes,
     band_covering,
+    design_level_table,
     fig9_time_responses,
     frequency_grid,
     frequency_responses,
@@ -21,16 +25,23 @@ from .analyses import (
     interpretation_sweep,
     loop_metrics,
     margins_hz,
+    metric_degeneracy,
     pes_comparison,
     response_hz,
     welch_psd,
 )
 from .config import CONFIG, StudyConfig
 from .interpretation import INTERPRETATION_OPTIONS, Interpretation
-from .pipeline import Study, build_study
+from .pipeline import Study, build_study, realizable_level
 
 __all__ = [
     "claims",
+    "baseline",
+    "design_level",
+    "robustness",
+    "design_level_table",
+    "metric_degeneracy",
+    "realizable_level",
     "MarginsHz",
     "margins_hz",
     "PESResult",

@@ -34,6 +34,7 @@ root, rendered as a link on the claims page).
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +45,7 @@ from ...do.observer import do_controller
 from . import analyses as analysis
 from .analyses import response_hz
 from .config import CONFIG
+from .pipeline import design_level_check, noise_gain_of
 
 __all__ = [
     "STATUSES",
@@ -234,11 +236,22 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
     h = analysis.headline_figures(pes_duration_s=pes_duration_s, **interpretation)
     study = analysis.build_study(**interpretation)
     it = study.interpretation
+    # the rows about the paper's own design (gamma, orders, Theorem 1) grade the paper-level Q;
+    # the study's default Q is the realizable one (its cost is a row of its own)
+    paper = analysis.build_study(**{**asdict(it), "design_level": "paper"})
+    pq = paper.q_design
+    level_txt = (
+        "the paper-level Q (eq. 12 at 0.1 % suboptimality)"
+        if it.design_level == "paper"
+        else f"the paper-level Q (eq. 12 at 0.1 % suboptimality); the study's realizable Q has "
+        f"objective gamma {study.q_design.objective_gamma:.3f}, Q order {study.proposed.q_order}, "
+        f"DO order {study.proposed.order}"
+    )
     ref = "none" if it.reference == "no_do" else "conventional"
     ref_txt = (
         "no DO (outer loop alone)"
         if it.reference == "no_do"
-        else f"the conventional DO (Butterworth Q, {_hz(study.baseline_bandwidth_hz)}, "
+        else f"the conventional DO ({it.baseline_family} Q, {_hz(study.baseline_bandwidth_hz)}, "
         f"rule {it.baseline_rule})"
     )
     tag = f"[{it.label()}]"
@@ -318,16 +331,16 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "Sec. 4 (text after Fig. 6)",
         "gamma of the LMI design",
         "1 ('in general')",
-        f"{h['gamma']:.3f}",
+        f"{pq.gamma:.3f}",
         RULES["rel"],
-        status_rel(h["gamma"], 1.0),
+        status_rel(pq.gamma, 1.0),
         "verified H-infinity norm of the weighted closed loop of eq. (12); with gamma > 1 the guaranteed "
-        "residual is gamma/|W1|, not 1/|W1|",
+        f"residual is gamma/|W1|, not 1/|W1|; {level_txt}",
         f"{_P02}#lmi-synthesis-of-q-eq-13",
     )
     from ...synthesis.design import closed_loop_maps
 
-    E, _ = closed_loop_maps(study.q_design.fictitious_plant, study.q_design.Q)
+    E, _ = closed_loop_maps(pq.fictitious_plant, pq.Q)
     res = 10 ** (_db_at(E, 10.0) / 20)
     add(
         "claim",
@@ -345,10 +358,11 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "Sec. 5.2",
         "order of Q",
         "6",
-        str(h["q_order"]),
+        str(paper.proposed.q_order),
         RULES["exact"],
-        status_exact(h["q_order"], 6),
-        "O(Q) = O(W1) + O(W2) + O(P_r) = 2 + 2 + 2",
+        status_exact(paper.proposed.q_order, 6),
+        f"O(Q) = O(W1) + O(W2) + O(P_r) = 2 + 2 + 2 for the paper-level Q (the noise weight of the "
+        f"realizable Q adds one state: {study.proposed.q_order})",
         f"{_P02}#lmi-synthesis-of-q-eq-13",
     )
     add(
@@ -356,14 +370,16 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "Sec. 5.2",
         "order of the DO",
         "8",
-        str(h["do_order"]),
+        str(paper.proposed.order),
         RULES["exact"],
-        status_exact(h["do_order"], 8),
-        "O(DO) = O(Q) + O(P_n); states of the realized C_DO (eq. 21)",
+        status_exact(paper.proposed.order, 8),
+        f"O(DO) = O(Q) + O(P_n); states of the realized C_DO (eq. 21), paper-level Q "
+        f"(realizable Q: {study.proposed.order})",
         f"{_P05}#the-design",
     )
     # ---- stability: Theorem 1 and its scope, the conventional DO
-    th = study.q_design.theorem1
+    th = pq.theorem1
+    th_r = study.q_design.theorem1
     add(
         "claim",
         "Theorem 1, Sec. 2.3",
@@ -372,7 +388,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "yes" if th.stable else "no",
         RULES["yes/no"],
         status_yes_no(th.stable, True),
-        f"closed-loop spectral abscissa of the loop of eq. (11) {th.spectral_abscissa:.1f} rad/s",
+        f"closed-loop spectral abscissa of the loop of eq. (11) {th.spectral_abscissa:.1f} rad/s "
+        f"(paper-level Q); realizable Q: {th_r.spectral_abscissa:.1f} rad/s",
         f"{_P02}#theorem-1-q-stabilizes-the-fictitious-plant",
     )
     grid = study.compensator.landscape
@@ -506,7 +523,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         f"GM {h['gm_db']:.2f} dB, PM {h['pm_deg']:.2f} deg",
         f"{_P01}#the-outer-loop-eq-28-figure-5",
     )
-    g_r, n_r = _riccati_gamma(study.q_design)
+    g_r, n_r = _riccati_gamma(pq)
     add(
         "check",
         "ours (not in the paper)",
@@ -514,16 +531,30 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "LMI gamma within 0.25 % above the verified optimum",
         "not computed"
         if g_r is None
-        else f"{h['gamma']:.4f} vs {g_r:.4f} ({100 * (h['gamma'] / g_r - 1):+.2f} %)",
+        else f"{pq.gamma:.4f} vs {g_r:.4f} ({100 * (pq.gamma / g_r - 1):+.2f} %)",
         "check: 0 to +0.25 %",
-        _check(g_r is not None and -1e-4 <= h["gamma"] / g_r - 1 <= 2.5e-3),
+        _check(g_r is not None and -1e-4 <= pq.gamma / g_r - 1 <= 2.5e-3),
         n_r,
         f"{_P02}#lmi-against-riccati",
+    )
+    rz = design_level_check(noise_gain_of(it.design_level))
+    add(
+        "check",
+        "ours (not in the paper)",
+        "the study's Q is realizable by the stated rule",
+        "Q stable, |Q| <= -20 dB above 1 MHz, C_DO <= C + 60 dB on 0.1-1 MHz",
+        f"noise level {rz.noise_gain:g}: |Q| {rz.q_hf_gain_db:.1f} dB, C_DO - C {rz.cdo_excess_db:.1f} dB; "
+        f"objective gamma {rz.objective_gamma:.3f} vs {pq.gamma:.3f} "
+        f"({100 * (rz.objective_gamma / pq.gamma - 1):+.1f} %)",
+        "check: the rule of design_level",
+        _check(rz.passes),
+        f"design level {it.design_level}; " + ("; ".join(rz.reasons) or "every part of the rule holds"),
+        f"{_P05}#a-realizable-q-the-design-level",
     )
     add(
         "check",
         "ours",
-        "every loop internally stable (no DO, conventional, proposed)",
+        "every servo loop internally stable (no DO, conventional, proposed; full interconnection)",
         "yes",
         "yes" if h["stable"] else "no",
         "check: Re(poles) < 0",
@@ -531,7 +562,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         f"poles of the three servo loops, hidden modes included {tag}",
         f"{_P05}#internal-stability-of-every-loop",
     )
-    q0 = float(np.real(response_hz(study.q_design.Q, [0.0])[0]))
+    q0 = float(np.real(response_hz(pq.Q, [0.0])[0]))
     e0 = abs(float(np.real(response_hz(E, [0.0])[0])))
     w1inv0 = abs(float(np.real(response_hz(W1inv, [0.0])[0])))
     add(
@@ -539,9 +570,9 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "eq. (12) at DC",
         "Q(0) and the residual bound at DC",
         "|1 - Q| small at DC: |E(0)| <= gamma |W1^-1(0)|",
-        f"Q(0) = {q0:.4f}, |E(0)| = {e0:.4f} <= {h['gamma'] * w1inv0:.4f}",
+        f"Q(0) = {q0:.4f}, |E(0)| = {e0:.4f} <= {pq.gamma * w1inv0:.4f} (paper-level Q)",
         "check: eq. (12) bound",
-        _check(e0 <= h["gamma"] * w1inv0 * (1 + 1e-6)),
+        _check(e0 <= pq.gamma * w1inv0 * (1 + 1e-6)),
         "the H-infinity Q has no unit DC gain: it rejects a constant disturbance only to the depth "
         "W1 asks for",
         f"{_P05}#sensitivity-u-p-in-d-figure-8",

@@ -29,8 +29,15 @@ from ...lti.freqresp import freqresp
 from ...models.weights import sensor_noise_weight
 from .config import CONFIG
 
-__all__ = ["Realizability", "realizability", "noise_weight", "DESIGN_LEVEL_PAPER", "SensorNoiseResponse",
-           "sensor_noise_response"]
+__all__ = [
+    "Realizability",
+    "realizability",
+    "q_rule_reasons",
+    "noise_weight",
+    "DESIGN_LEVEL_PAPER",
+    "SensorNoiseResponse",
+    "sensor_noise_response",
+]
 
 #: The noise gain that stands for the paper's problem (no sensor-noise channel).
 DESIGN_LEVEL_PAPER = 0.0
@@ -96,6 +103,31 @@ class Realizability:
     reasons: tuple[str, ...]
 
 
+def _q_rule(Q) -> tuple[bool, float, list[str]]:
+    q_poles = np.asarray(Q.poles())
+    q_stable = bool(q_poles.size == 0 or np.max(q_poles.real) < 0)
+    f_hi = np.logspace(math.log10(CONFIG.q_rolloff_hz), math.log10(CONFIG.q_rolloff_hz) + 3.0, 121)
+    q_hf = float(np.max(_db(freqresp(Q, 2 * math.pi * f_hi))))
+    reasons = []
+    if not q_stable:
+        reasons.append("Q is unstable")
+    if q_hf > CONFIG.q_rolloff_max_db:
+        reasons.append(
+            f"|Q| = {q_hf:.1f} dB above {CONFIG.q_rolloff_hz / 1e6:g} MHz "
+            f"(rule: <= {CONFIG.q_rolloff_max_db:g} dB)"
+        )
+    return q_stable, q_hf, reasons
+
+
+def q_rule_reasons(Q) -> tuple[str, ...]:
+    """Part 1 of the rule (Q stable and rolling off) alone: the parts that fail (empty: passes).
+
+    Cheap (no compensator is needed), so the ladder of :func:`~.pipeline.realizable_level`
+    realizes a DO only for the levels that pass it.
+    """
+    return tuple(_q_rule(Q)[2])
+
+
 def realizability(q_design, do, C, *, noise_gain: float = DESIGN_LEVEL_PAPER) -> Realizability:
     """Evaluate the realizability rule for a Q design, its DO and the outer controller.
 
@@ -115,9 +147,7 @@ def realizability(q_design, do, C, *, noise_gain: float = DESIGN_LEVEL_PAPER) ->
     """
     Q = q_design.Q
     q_poles = np.asarray(Q.poles())
-    q_stable = bool(q_poles.size == 0 or np.max(q_poles.real) < 0)
-    f_hi = np.logspace(math.log10(CONFIG.q_rolloff_hz), math.log10(CONFIG.q_rolloff_hz) + 3.0, 121)
-    q_hf = float(np.max(_db(freqresp(Q, 2 * math.pi * f_hi))))
+    q_stable, q_hf, reasons = _q_rule(Q)
     lo, hi = CONFIG.cdo_excess_band_hz
     f_band = np.logspace(math.log10(lo), math.log10(hi), 101)
     cdo = _db(freqresp(do.C_DO, 2 * math.pi * f_band))
@@ -126,14 +156,6 @@ def realizability(q_design, do, C, *, noise_gain: float = DESIGN_LEVEL_PAPER) ->
     cdo_above = _db(freqresp(do.C_DO, 2 * math.pi * f_above))
     rise = float(np.max(cdo_above) - cdo_above[0])
     cdo_poles = np.asarray(do.C_DO.poles())
-    reasons = []
-    if not q_stable:
-        reasons.append("Q is unstable")
-    if q_hf > CONFIG.q_rolloff_max_db:
-        reasons.append(
-            f"|Q| = {q_hf:.1f} dB above {CONFIG.q_rolloff_hz / 1e6:g} MHz "
-            f"(rule: <= {CONFIG.q_rolloff_max_db:g} dB)"
-        )
     if excess > CONFIG.cdo_excess_max_db:
         reasons.append(f"C_DO exceeds C by {excess:.1f} dB on {lo / 1e3:g}-{hi / 1e3:g} kHz "
                        f"(rule: <= {CONFIG.cdo_excess_max_db:g} dB)")

@@ -25,10 +25,18 @@ from ...servo.loop import ServoLoop, servo_loop
 from ...servo.outer import OuterLoop, outer_loop
 from ...synthesis.design import QDesign, design_q
 from .config import CONFIG
-from .design_level import DESIGN_LEVEL_PAPER, Realizability, noise_weight, realizability
+from .design_level import DESIGN_LEVEL_PAPER, Realizability, noise_weight, q_rule_reasons, realizability
 from .interpretation import Interpretation
 
-__all__ = ["Study", "build_study", "design_level_check", "realizable_level", "noise_gain_of"]
+__all__ = [
+    "Study",
+    "build_study",
+    "design_level_check",
+    "realizable_level",
+    "noise_gain_of",
+    "realize_proposed",
+    "q_design_at",
+]
 
 
 @dataclass(frozen=True)
@@ -54,6 +62,11 @@ class Study:
     loops : dict
         ``"none"``, ``"conventional"``, ``"proposed"`` -> :class:`dostudy.servo.loop.ServoLoop`.
     interpretation : Interpretation
+    baseline_note : str
+        Why the baseline departs from its rule (empty when it does not): with
+        ``baseline_rule="equal_r1"`` a proposed DO more robust than no DO cannot be matched
+        by any conventional DO, and the baseline is then the conventional DO that costs
+        ``1 - EQUAL_R1_CAP`` (1 %) of the outer loop's ``r1``.
     """
 
     models: HDDModels
@@ -68,6 +81,12 @@ class Study:
     stability_limit: StabilityLimit
     loops: dict[str, ServoLoop]
     interpretation: Interpretation
+    baseline_note: str = ""
+
+
+#: With ``baseline_rule="equal_r1"``: the fraction of the outer loop's r1 kept by the baseline when
+#: the proposed DO's r1 is out of reach (a conventional DO only lowers r1).
+EQUAL_R1_CAP = 0.99
 
 
 @functools.lru_cache(maxsize=1)
@@ -94,8 +113,22 @@ def _q_design(noise_gain: float = DESIGN_LEVEL_PAPER) -> QDesign:
 @functools.lru_cache(maxsize=32)
 def _proposed(metric_loop: str, structure: str, noise_gain: float = DESIGN_LEVEL_PAPER
               ) -> tuple[CompensatorOptimum, DisturbanceObserver]:
+    return realize_proposed(_q_design(noise_gain), metric_loop, structure)
+
+
+def realize_proposed(qd: QDesign, metric_loop: str = "total", structure: str = "parallel"
+                     ) -> tuple[CompensatorOptimum, DisturbanceObserver]:
+    """The compensator of eq. (23) for a designed Q and the realized proposed DO (eq. 21).
+
+    Parameters
+    ----------
+    qd : dostudy.synthesis.design.QDesign
+    metric_loop : {"total", "do"}
+        The open loop ``M`` is maximized on (interpretation (a)).
+    structure : {"parallel", "conventional"}
+        The wiring (interpretation (b)).
+    """
     m, _, _, outer = _base()
-    qd = _q_design(noise_gain)
     Pid_ss = control.ss(m.P_id)
 
     def open_loop(Ccomp):
@@ -118,6 +151,14 @@ def _proposed(metric_loop: str, structure: str, noise_gain: float = DESIGN_LEVEL
         local_maxfev=CONFIG.optimizer_local_maxfev,
     )
     return opt, do_controller(qd, m.P_n, compensator=opt.compensator)
+
+
+def q_design_at(noise_gain: float = DESIGN_LEVEL_PAPER, **synthesis_options) -> QDesign:
+    """The HDD Q at a sensor-noise level, with optional synthesis options (e.g. ``suboptimality``)."""
+    if not synthesis_options:
+        return _q_design(float(noise_gain))
+    m, W1, W2, _ = _base()
+    return design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(noise_gain), **synthesis_options)
 
 
 def design_level_check(noise_gain: float) -> Realizability:
@@ -145,10 +186,11 @@ def realizable_level() -> float:
     """
     failures = []
     for g in (DESIGN_LEVEL_PAPER, *CONFIG.noise_weight_gains):
-        r = design_level_check(g)
-        if r.passes:
+        # part 1 (Q alone) first: a DO is realized (a compensator search) only when it passes
+        reasons = q_rule_reasons(_q_design(float(g)).Q) or design_level_check(g).reasons
+        if not reasons:
             return float(g)
-        failures.append(f"level {g:g}: " + "; ".join(r.reasons))
+        failures.append(f"level {g:g}: " + "; ".join(reasons))
     raise VerificationError("no design level passes the realizability rule: " + " | ".join(failures))
 
 
@@ -195,9 +237,18 @@ def build_study(**interpretation) -> Study:
     opt, prop = _proposed(it.metric_loop, it.structure, gain)
     lim = _stability_limit(it.structure, it.baseline_family)
     proposed_loop = servo_loop(m.P_id, outer.C, prop, structure=it.structure)
+    none_loop = servo_loop(m.P_id, outer.C)
+    note = ""
     if it.baseline_rule == "equal_r1":
         # same robustness as the proposed DO: the total loop's distance to -1 matched
         target = nyquist_metrics(proposed_loop.L_total).r1
+        r1_none = nyquist_metrics(none_loop.L_total).r1
+        if target >= EQUAL_R1_CAP * r1_none:
+            # every conventional DO lowers r1 below the outer loop's: none can match a proposed
+            # DO that is more robust than no DO; take the one that costs 1 % of r1 (stated rule)
+            note = (f"the proposed DO's r1 {target:.4f} is above what any conventional DO reaches "
+                    f"(no DO: {r1_none:.4f}); baseline at r1 = {EQUAL_R1_CAP:g} x {r1_none:.4f}")
+            target = EQUAL_R1_CAP * r1_none
         bw = _equal_r1(float(target), it.baseline_family, it.structure).bandwidth_hz
     else:
         bw = baseline_bandwidth(
@@ -208,8 +259,8 @@ def build_study(**interpretation) -> Study:
         )
     conv = conventional_do(m.P_n, bandwidth_hz=bw, family=it.baseline_family)
     cls = {
-        "none": servo_loop(m.P_id, outer.C),
+        "none": none_loop,
         "conventional": servo_loop(m.P_id, outer.C, conv, structure=it.structure),
         "proposed": proposed_loop,
     }
-    return Study(m, W1, W2, outer, _q_design(gain), opt, prop, conv, bw, lim, cls, it)
+    return Study(m, W1, W2, outer, _q_design(gain), opt, prop, conv, bw, lim, cls, it, note)
