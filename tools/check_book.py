@@ -16,10 +16,15 @@ downloads a browser here) with a fresh profile, and checks:
    (``scrollWidth > clientWidth``), or a table wider than its column that no scrolling
    container holds, is a problem (at the 1280 px viewport);
 3. every ``<img>`` loaded (``naturalWidth > 0``);
-4. every Rerun viewer iframe has an absolute ``?url=`` to its recording, the recording was
-   fetched with HTTP 200 and its full size, the viewer started (``window._handle``),
-   did not panic, and, after a real wait, its screenshot is not the loading screen (enough
-   coloured plot pixels); screenshots go to ``book/_build/screenshots/``.
+4. every embedded recording (``figure.rerun-embed``) shows its still image
+   ``<stem>.preview.png`` (loaded, not blank) and a button "Open the interactive viewer
+   (≈N MB download)"; nothing of the viewer (``rerun-viewer/``) was requested before a click;
+   clicking the button opens the viewer's iframe, which has an absolute ``?url=`` to its
+   recording, the recording was fetched with HTTP 200 and its full size, the viewer started
+   (``window._handle``), did not panic, and, after a real wait, its screenshot is not the
+   loading screen (enough coloured plot pixels); screenshots go to ``book/_build/screenshots/``;
+5. every page with an embedded recording, opened from disk (``file://``), keeps the still
+   image, opens no viewer, disables the button and says that a local HTTP server is needed.
 
 Usage::
 
@@ -43,7 +48,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from urllib.parse import parse_qs, urlparse
+from urllib.parse import parse_qs, unquote, urlparse
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_HTML = ROOT / "book" / "_build" / "html"
@@ -66,6 +71,12 @@ SKIP_PAGES = {"genindex.html", "search.html", "py-modindex.html"}
 #: Minimum share of strongly coloured pixels in a viewer screenshot (plot lines); the
 #: loading screen is grey text on a dark background and has none.
 MIN_COLOURED_FRACTION = 2e-4
+#: Minimum share of pixels of a still image that differ from its background (lines, text).
+MIN_INK_FRACTION = 0.01
+#: The label of the button that loads a viewer (book/_ext/dostudy_book.py open_button_text).
+OPEN_BUTTON = re.compile(r"^Open the interactive viewer \((≈\d+|<1) MB download\)$")
+#: The still image of recording <stem>.rrd (book/_ext/dostudy_book.py PREVIEW_SUFFIX).
+PREVIEW_SUFFIX = ".preview.png"
 
 
 # ---------------------------------------------------------------------------
@@ -180,6 +191,18 @@ def coloured_fraction(png_bytes: bytes) -> float:
     return float(np.mean((sat > 0.35) & (mx > 0.35)))
 
 
+def ink_fraction(png_bytes: bytes) -> float:
+    """Share of pixels that differ from the image's most common colour (its background) by > 40/255."""
+    import numpy as np
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(png_bytes)).convert("RGB"), dtype=np.int16)
+    flat = img.reshape(-1, 3)
+    colours, counts = np.unique(flat, axis=0, return_counts=True)
+    background = colours[np.argmax(counts)]
+    return float(np.mean(np.abs(flat - background).max(axis=1) > 40))
+
+
 # ---------------------------------------------------------------------------
 # Browser checks
 # ---------------------------------------------------------------------------
@@ -280,79 +303,184 @@ def _check_images(page, rep: PageReport) -> None:
         rep.notes.append(f"images {len(imgs)} loaded")
 
 
-def _check_viewers(
-    page, rep: PageReport, base: str, html_dir: Path, shots: Path, responses: dict, timeout_s: float
+_EMBEDS_JS = """() => Array.from(document.querySelectorAll('figure.rerun-embed')).map(f => {
+  const img = f.querySelector('img.rerun-preview');
+  const b = f.querySelector('button.rerun-open');
+  const fr = f.querySelector('iframe');
+  const warn = f.querySelector('.rerun-file-warning');
+  return {name: f.getAttribute('data-recording-name') || '',
+          img: img ? {src: img.currentSrc || img.src, ok: img.complete && img.naturalWidth > 0} : null,
+          button: b ? {text: b.textContent.trim(), disabled: b.disabled} : null,
+          iframe: fr ? (fr.getAttribute('src') || '') : null,
+          warning: warn ? warn.textContent : null};
+})"""
+
+
+def _local_file(html_dir: Path, base: str, url: str) -> Path | None:
+    """The built file a url of the local server (or a file:// url) stands for."""
+    if url.startswith("file://"):
+        return Path(unquote(urlparse(url).path))
+    if base and url.startswith(base):
+        return html_dir / unquote(urlparse(url).path).lstrip("/")
+    return None
+
+
+def _check_preview(rep: PageReport, tag: str, info: dict, html_dir: Path, base: str) -> None:
+    img = info["img"]
+    if img is None:
+        rep.problems.append(f"{tag}: no still image (img.rerun-preview) of the recording")
+        return
+    want = Path(info["name"]).stem + PREVIEW_SUFFIX
+    if Path(urlparse(img["src"]).path).name != want:
+        rep.problems.append(f"{tag}: the still image is {img['src']!r}, not the recording's {want}")
+    if not img["ok"]:
+        rep.problems.append(f"{tag}: the still image {img['src']} did not load")
+        return
+    f = _local_file(html_dir, base, img["src"])
+    if f is None or not f.is_file():
+        rep.problems.append(f"{tag}: the still image {img['src']} is not a file of the book")
+        return
+    ink = ink_fraction(f.read_bytes())
+    if ink < MIN_INK_FRACTION:
+        rep.problems.append(f"{tag}: the still image {f.name} is blank (ink fraction {ink:.1e})")
+
+
+def _check_embeds(
+    page, rep: PageReport, base: str, html_dir: Path, shots: Path, responses: dict, requests: list,
+    timeout_s: float,
 ) -> None:
-    frames = page.locator("iframe.rerun-viewer")
-    for k in range(frames.count()):
-        el = frames.nth(k)
-        el.scroll_into_view_if_needed(timeout=10000)
-        src = el.get_attribute("src") or ""
-        name = Path(el.get_attribute("data-recording") or "unknown").name
-        tag = f"viewer {name}"
-        urls = parse_qs(urlparse(src).query).get("url", [])
-        if not src.startswith(base) or len(urls) != 1 or not urls[0].startswith(base):
-            rep.problems.append(f"{tag}: iframe src/url not absolute on this server: {src!r}")
+    """Check 4 of the module docstring on every ``figure.rerun-embed`` of the page."""
+    early = sorted({u for u in requests if u.startswith(base + "rerun-viewer/")})
+    if early:
+        rep.problems.append(f"the viewer was downloaded before any click: {early[:3]}")
+    figures = page.locator("figure.rerun-embed")
+    infos = page.evaluate(_EMBEDS_JS)
+    for k, info in enumerate(infos):
+        tag = f"viewer {info['name'] or k}"
+        fig = figures.nth(k)
+        with contextlib.suppress(Exception):
+            fig.scroll_into_view_if_needed(timeout=10000)
+        _check_preview(rep, tag, info, html_dir, base)
+        if info["iframe"]:
+            rep.problems.append(f"{tag}: the viewer is loaded without a click: {info['iframe'][:80]!r}")
+        elif info["button"] is None:
+            rep.problems.append(f"{tag}: no button to open the viewer (button.rerun-open)")
             continue
-        rec_file = html_dir / urlparse(urls[0]).path.lstrip("/")
-        frame = el.element_handle().content_frame()
-        if frame is None:
-            rep.problems.append(f"{tag}: iframe has no frame")
-            continue
+        if info["button"] is not None:
+            if not OPEN_BUTTON.match(info["button"]["text"]):
+                rep.problems.append(
+                    f"{tag}: the button says {info['button']['text']!r}, "
+                    "not 'Open the interactive viewer (≈N MB download)'"
+                )
+            fig.locator("button.rerun-open").click(timeout=10000)
+        frame_el = fig.locator("iframe.rerun-viewer")
         try:
-            frame.wait_for_function("() => window._handle !== undefined", timeout=timeout_s * 1000)
-        except Exception as exc:  # playwright TimeoutError
-            rep.problems.append(
-                f"{tag}: viewer did not start within {timeout_s:.0f} s ({type(exc).__name__})"
-            )
+            frame_el.wait_for(state="attached", timeout=min(10.0, timeout_s) * 1000)
+        except Exception:  # playwright TimeoutError
+            rep.problems.append(f"{tag}: clicking the button did not open the viewer")
             continue
-        deadline = time.monotonic() + timeout_s
-        while urls[0] not in responses and time.monotonic() < deadline:
-            page.wait_for_timeout(250)
-        status, size = responses.get(urls[0], (None, None))
-        if status != 200:
-            rep.problems.append(f"{tag}: recording {urls[0]} fetched with status {status}")
-            continue
-        if rec_file.is_file() and size is not None and size != rec_file.stat().st_size:
-            rep.problems.append(f"{tag}: fetched {size} bytes of {rec_file.stat().st_size}")
-        expected = _recording_identity(rec_file)
-        if expected is None:
-            rep.problems.append(f"{tag}: {rec_file} is not a readable recording")
-            continue
-        state_js = "() => new TextDecoder('latin1').decode(window._handle.viewer_state())"
-        loaded = False
-        while time.monotonic() < deadline:
-            with contextlib.suppress(Exception):
-                if expected in frame.evaluate(state_js):
-                    loaded = True
-                    break
-            page.wait_for_timeout(500)
-        if not loaded:
-            rep.problems.append(f"{tag}: the viewer never listed recording {expected!r}")
-            continue
-        # Real wait for the wasm viewer to ingest the data and paint; then look at it.
-        frac, png = 0.0, b""
-        for _ in range(int(timeout_s / 2) + 1):
-            page.wait_for_timeout(2000)
-            png = el.screenshot(timeout=30000)
-            frac = coloured_fraction(png)
-            if frac >= MIN_COLOURED_FRACTION:
+        _check_iframe(page, rep, frame_el, tag, base, html_dir, shots, responses, timeout_s)
+
+
+def _check_iframe(
+    page, rep: PageReport, el, tag: str, base: str, html_dir: Path, shots: Path, responses: dict,
+    timeout_s: float,
+) -> None:
+    """The opened viewer: absolute url, the recording fetched whole, started, listed, painted."""
+    el.scroll_into_view_if_needed(timeout=10000)
+    src = el.get_attribute("src") or ""
+    name = Path(el.get_attribute("data-recording") or "unknown").name
+    urls = parse_qs(urlparse(src).query).get("url", [])
+    if not src.startswith(base) or len(urls) != 1 or not urls[0].startswith(base):
+        rep.problems.append(f"{tag}: iframe src/url not absolute on this server: {src!r}")
+        return
+    rec_file = html_dir / urlparse(urls[0]).path.lstrip("/")
+    frame = el.element_handle().content_frame()
+    if frame is None:
+        rep.problems.append(f"{tag}: iframe has no frame")
+        return
+    try:
+        frame.wait_for_function("() => window._handle !== undefined", timeout=timeout_s * 1000)
+    except Exception as exc:  # playwright TimeoutError
+        rep.problems.append(f"{tag}: viewer did not start within {timeout_s:.0f} s ({type(exc).__name__})")
+        return
+    deadline = time.monotonic() + timeout_s
+    while urls[0] not in responses and time.monotonic() < deadline:
+        page.wait_for_timeout(250)
+    status, size = responses.get(urls[0], (None, None))
+    if status != 200:
+        rep.problems.append(f"{tag}: recording {urls[0]} fetched with status {status}")
+        return
+    if rec_file.is_file() and size is not None and size != rec_file.stat().st_size:
+        rep.problems.append(f"{tag}: fetched {size} bytes of {rec_file.stat().st_size}")
+    expected = _recording_identity(rec_file)
+    if expected is None:
+        rep.problems.append(f"{tag}: {rec_file} is not a readable recording")
+        return
+    state_js = "() => new TextDecoder('latin1').decode(window._handle.viewer_state())"
+    loaded = False
+    while time.monotonic() < deadline:
+        with contextlib.suppress(Exception):
+            if expected in frame.evaluate(state_js):
+                loaded = True
                 break
-        shot = shots / f"{Path(rep.page).stem}__{Path(name).stem}.png"
-        shot.write_bytes(png)
-        if frame.evaluate("() => window._handle.has_panicked()"):
-            rep.problems.append(
-                f"{tag}: viewer panicked: {frame.evaluate('() => window._handle.panic_message()')}"
-            )
-        elif frac < MIN_COLOURED_FRACTION:
-            rep.problems.append(
-                f"{tag}: screenshot looks like the loading/empty screen "
-                f"(coloured fraction {frac:.1e}); see {shot}"
-            )
-        else:
-            rep.notes.append(
-                f"{tag} loaded {expected} and rendered (coloured fraction {frac:.3f}, {shot.name})"
-            )
+        page.wait_for_timeout(500)
+    if not loaded:
+        rep.problems.append(f"{tag}: the viewer never listed recording {expected!r}")
+        return
+    # Real wait for the wasm viewer to ingest the data and paint; then look at it.
+    frac, png = 0.0, b""
+    for _ in range(int(timeout_s / 2) + 1):
+        page.wait_for_timeout(2000)
+        png = el.screenshot(timeout=30000)
+        frac = coloured_fraction(png)
+        if frac >= MIN_COLOURED_FRACTION:
+            break
+    shot = shots / f"{Path(rep.page).stem}__{Path(name).stem}.png"
+    shot.write_bytes(png)
+    if frame.evaluate("() => window._handle.has_panicked()"):
+        msg = frame.evaluate("() => window._handle.panic_message()")
+        rep.problems.append(f"{tag}: viewer panicked: {msg}")
+    elif frac < MIN_COLOURED_FRACTION:
+        rep.problems.append(
+            f"{tag}: screenshot looks like the loading/empty screen "
+            f"(coloured fraction {frac:.1e}); see {shot}"
+        )
+    else:
+        rep.notes.append(f"{tag} opened on click, loaded {expected} and rendered (coloured fraction "
+                         f"{frac:.3f}, {shot.name})")
+
+
+def file_protocol_check(ctx, page_path: Path, html_dir: Path) -> PageReport:
+    """Check 5: the page opened from disk keeps its still images and says that it needs a server."""
+    rel = page_path.relative_to(html_dir).as_posix()
+    rep = PageReport(f"{rel} (file://)")
+    page = ctx.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        page.goto(page_path.resolve().as_uri(), wait_until="load", timeout=60000)
+        for img in page.locator("figure.rerun-embed img.rerun-preview").all():
+            with contextlib.suppress(Exception):
+                img.scroll_into_view_if_needed(timeout=5000)
+        page.wait_for_timeout(300)
+        infos = page.evaluate(_EMBEDS_JS)
+    finally:
+        page.close()
+    for k, info in enumerate(infos):
+        tag = f"viewer {info['name'] or k}"
+        _check_preview(rep, tag, info, html_dir, "")
+        if info["iframe"] is not None:
+            rep.problems.append(f"{tag}: from disk a viewer iframe is on the page (it cannot load there)")
+        if info["button"] is not None and not info["button"]["disabled"]:
+            rep.problems.append(f"{tag}: from disk the button to open the viewer is not disabled")
+        if not info["warning"] or "http.server" not in info["warning"]:
+            rep.problems.append(f"{tag}: from disk nothing says that the viewer needs a local HTTP server")
+    if errors:
+        rep.problems.append(f"JavaScript errors on the page: {errors}")
+    if infos and not rep.problems:
+        rep.notes.append(f"{len(infos)} still image(s) kept and the local-server note shown")
+    return rep
 
 
 def _recording_identity(rec_file: Path) -> str | None:
@@ -373,8 +501,10 @@ def _check_page(ctx, base: str, rel: str, html_dir: Path, shots: Path, blocked: 
     t_page = time.perf_counter()
     page = ctx.new_page()
     responses: dict[str, tuple[int, int | None]] = {}
+    requests: list[str] = []
     errors: list[str] = []
     page.on("pageerror", lambda e, errors=errors: errors.append(str(e)))
+    page.on("request", lambda r, requests=requests: requests.append(r.url))
 
     def on_response(resp, responses=responses):
         with contextlib.suppress(Exception):
@@ -390,7 +520,7 @@ def _check_page(ctx, base: str, rel: str, html_dir: Path, shots: Path, blocked: 
         _check_math(page, rep, timeout_s)
         _check_overflow(page, rep)
         _check_images(page, rep)
-        _check_viewers(page, rep, base, html_dir, shots, responses, timeout_s)
+        _check_embeds(page, rep, base, html_dir, shots, responses, requests, timeout_s)
         page.evaluate("() => window.scrollTo(0, 0)")
         page.screenshot(path=str(shots / f"{Path(rel).stem}.png"), full_page=True)
     finally:
@@ -421,7 +551,7 @@ def browser_check(html_dir: Path, shots: Path, chromium: str, timeout_s: float) 
         blocked: list[str] = []
 
         def route(r):
-            if r.request.url.startswith(base) or r.request.url.startswith(("data:", "blob:", "about:")):
+            if r.request.url.startswith((base, "data:", "blob:", "about:", "file:")):
                 r.continue_()
             else:
                 blocked.append(r.request.url)
@@ -444,6 +574,14 @@ def browser_check(html_dir: Path, shots: Path, chromium: str, timeout_s: float) 
                             f"browser error on attempt {attempt}: {type(exc).__name__}: {exc}".splitlines()[0]
                         )
                 reports.append(rep)
+            for page_path in content_pages(html_dir):
+                if 'class="rerun-embed"' in page_path.read_text(errors="replace"):
+                    try:
+                        reports.append(file_protocol_check(ctx, page_path, html_dir))
+                    except Exception as exc:  # playwright Error / TimeoutError
+                        rep = PageReport(f"{page_path.relative_to(html_dir).as_posix()} (file://)")
+                        rep.problems.append(f"browser error: {type(exc).__name__}: {exc}".splitlines()[0])
+                        reports.append(rep)
         finally:
             ctx.close()
     return reports

@@ -3,19 +3,25 @@
 Directives (usable in MyST markdown cells of notebooks and in ``.md`` pages):
 
 ``rerun-viewer``
-    Embeds the Rerun web viewer staged under ``<html root>/rerun-viewer/`` (by
-    ``tools/stage_viewer.py``) on one recording of ``book/recordings/``, plus a download
-    link.  The iframe's ``?url=`` is made absolute in the browser from
-    ``window.location`` (the viewer silently loads nothing from a relative url)::
+    Shows one recording of ``book/recordings/``: a still image of it (drawn by matplotlib
+    from the recording's own data and layout, :func:`dostudy.io.plotting.recording_figure`,
+    when the build finishes) and a button "Open the interactive viewer (≈N MB download)" that
+    replaces the image by the Rerun web viewer staged under ``<html root>/rerun-viewer/`` (by
+    ``tools/stage_viewer.py``), so the 43 MB viewer loads only when a reader asks for it; plus
+    a download link.  The iframe's ``?url=`` is made absolute in the browser from
+    ``window.location`` (the viewer silently loads nothing from a relative url).  Opened from
+    disk (``file://``) the button is disabled and says that the viewer needs a local HTTP
+    server; the still image stays::
 
         ```{rerun-viewer} 00_pipeline_check_bode.rrd
         :caption: Bode magnitude and phase of P_id, P_n and P_r.
         :height: 560
         ```
 
-    A missing recording or an unstaged/mismatched viewer is a Sphinx warning, so
-    ``jupyter-book build -W`` fails and says which command to run.  Referenced recordings
-    are copied to ``<html root>/recordings/`` when the build finishes.
+    A missing recording, an unstaged/mismatched viewer or a still image that cannot be drawn
+    is a Sphinx warning, so ``jupyter-book build -W`` fails and says which command to run.
+    Referenced recordings are copied to ``<html root>/recordings/`` when the build finishes,
+    each with its still image ``<stem>.preview.png`` drawn from the copied file.
 
 ``claims-table``
     A ``csv-table`` of ``data/results/claims.csv`` (path relative to the page) with the
@@ -48,23 +54,36 @@ RECORDINGS_URL_DIR = "recordings"
 VIEWER_FILES = ("index.html", "re_viewer.js", "re_viewer_bg.wasm")
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]+\.rrd$")
 
-# The iframe starts without a src; this script (run where the iframe is parsed) builds
-# absolute urls for the viewer and the recording from the page's own location.
+#: Suffix of the still image of a recording ``<stem>.rrd``: ``<stem>.preview.png``.
+PREVIEW_SUFFIX = ".preview.png"
+#: Resolution of the still images [dpi] (a 7.5 inch wide figure: 825 px).
+PREVIEW_DPI = 110
+
+# The page holds a still image and a button; this script (run where the button is parsed)
+# makes the button replace the image by the viewer's iframe, whose urls it builds absolute
+# from the page's own location.  Nothing of the viewer is fetched before the click.
 _EMBED_SCRIPT = (
-    "(function(){var f=document.currentScript.previousElementSibling;"
-    "var here=window.location.href;"
+    "(function(){var b=document.currentScript.previousElementSibling;"
+    "var fig=b.closest('figure');var here=window.location.href;"
     # opened from disk the wasm viewer cannot fetch anything and stays on its loading screen
-    # without a word: say why and what to run instead
-    "if(window.location.protocol==='file:'){var m=document.createElement('p');"
-    "m.className='rerun-file-warning';m.textContent='This Rerun viewer needs the book served over "
-    "HTTP (a page opened from disk cannot load it): run  python -m http.server --directory "
-    "book/_build/html 8000  and open http://127.0.0.1:8000/, or open the recording with the '"
-    "+'download link below.';f.replaceWith(m);return;}"
-    "var v=new URL(f.getAttribute('data-viewer'),here);"
-    "v.searchParams.append('url',new URL(f.getAttribute('data-recording'),here).href);"
+    # without a word: say why and what to run instead (the still image stays)
+    "if(window.location.protocol==='file:'){b.disabled=true;var m=document.createElement('p');"
+    "m.className='rerun-file-warning';m.textContent='The interactive Rerun viewer needs the book "
+    "served over HTTP (a page opened from disk cannot load it): run  python -m http.server "
+    "--directory book/_build/html 8000  and open http://127.0.0.1:8000/, or open the recording "
+    "with the download link below. The image above shows the same data.';b.after(m);return;}"
+    "b.addEventListener('click',function(){var f=document.createElement('iframe');"
+    "f.className='rerun-viewer';f.title=b.getAttribute('data-title');"
+    "f.setAttribute('data-recording',b.getAttribute('data-recording'));"
+    "f.setAttribute('allow','fullscreen');f.width='100%';f.height=b.getAttribute('data-height');"
+    "f.style.cssText='border:1px solid #8884;border-radius:4px';"
+    "var v=new URL(b.getAttribute('data-viewer'),here);"
+    "v.searchParams.append('url',new URL(b.getAttribute('data-recording'),here).href);"
     "v.searchParams.set('hide_welcome_screen','1');"
     "v.searchParams.set('persist','0');"
-    "f.src=v.href;})();"
+    "v.searchParams.set('theme','light');"
+    "f.src=v.href;var img=fig.querySelector('img.rerun-preview');"
+    "if(img){img.replaceWith(f);}else{b.before(f);}b.remove();});})();"
 )
 
 
@@ -75,17 +94,57 @@ FREQUENCY_KEY = (
 )
 
 
-def _timeline_key(rec: Path) -> str:
-    """:data:`FREQUENCY_KEY` when the recording ``rec`` logs on the log-frequency timeline."""
+def _read(rec: Path):
+    """The recording's contents, or ``None`` if it cannot be read (reported when the image is drawn)."""
     try:
-        from dostudy.io.recording import LOG_FREQUENCY_TIMELINE, read_recording
+        from dostudy.io.recording import read_recording
 
-        contents = read_recording(rec)
-    except Exception:  # noqa: BLE001 - a caption key is optional; the recording check reports problems
-        return ""
-    if any(s.timeline == LOG_FREQUENCY_TIMELINE for s in contents.series.values()):
+        return read_recording(rec)
+    except Exception:  # noqa: BLE001 - the still image reports what is wrong with the file
+        return None
+
+
+def _timeline_key(contents) -> str:
+    """:data:`FREQUENCY_KEY` when the recording logs on the log-frequency timeline."""
+    from dostudy.io.recording import LOG_FREQUENCY_TIMELINE
+
+    if contents is not None and any(s.timeline == LOG_FREQUENCY_TIMELINE for s in contents.series.values()):
         return FREQUENCY_KEY
     return ""
+
+
+def _preview_alt(name: str, contents) -> str:
+    views = getattr(getattr(contents, "layout", None), "views", ())
+    what = "; ".join(v.title for v in views)
+    return f"Still image of the recording {name}" + (f": {what}" if what else "")
+
+
+def viewer_megabytes(viewer_dir: Path) -> float:
+    """Size of the staged viewer's files [MB = 10^6 bytes] (the wasm is about 43 MB)."""
+    return sum((viewer_dir / f).stat().st_size for f in VIEWER_FILES if (viewer_dir / f).is_file()) / 1e6
+
+
+def open_button_text(megabytes: float) -> str:
+    """The button label, e.g. ``"Open the interactive viewer (≈43 MB download)"``."""
+    size = f"≈{megabytes:.0f} MB" if megabytes >= 1.0 else "<1 MB"
+    return f"Open the interactive viewer ({size} download)"
+
+
+def preview_name(name: str) -> str:
+    """File name of the still image of recording ``name``: ``<stem>.preview.png``."""
+    return name[: -len(".rrd")] + PREVIEW_SUFFIX
+
+
+def write_preview(rec: Path, out: Path, dpi: int = PREVIEW_DPI) -> Path:
+    """Draw the still image of recording ``rec`` from its own data into ``out`` (PNG); returns ``out``."""
+    from dostudy.io.plotting import recording_figure
+    from dostudy.io.recording import read_recording
+
+    fig = recording_figure(read_recording(rec))
+    tmp = out.with_name(f".{out.name}.tmp")
+    fig.savefig(tmp, format="png", dpi=dpi)
+    tmp.replace(out)
+    return out
 
 
 def staged_viewer_problem(extra_dir: Path) -> str | None:
@@ -156,15 +215,22 @@ class RerunViewer(SphinxDirective):
         caption = self.options.get("caption", "")
         esc_name = html.escape(name)
         rec_url = f"{up}{RECORDINGS_URL_DIR}/{esc_name}"
-        key = _timeline_key(rec)
+        png_url = f"{up}{RECORDINGS_URL_DIR}/{html.escape(preview_name(name))}"
+        contents = _read(rec)
+        key = _timeline_key(contents)
         if key:
             caption = f"{caption} {key}".strip()
+        viewer_dir = srcdir / self.config.dostudy_extra_dir / VIEWER_DIR
+        viewer_mb, rec_mb = viewer_megabytes(viewer_dir), rec.stat().st_size / 1e6
+        detail = f"the viewer ({viewer_mb:.1f} MB) and the recording ({rec_mb:.1f} MB) load only on click"
+        label = html.escape(open_button_text(viewer_mb + rec_mb))
         markup = (
             f'<figure class="rerun-embed" data-recording-name="{esc_name}">\n'
-            f'<iframe class="rerun-viewer" title="Rerun viewer: {esc_name}" '
-            f'data-viewer="{up}{VIEWER_DIR}/index.html" data-recording="{rec_url}" '
-            f'width="100%" height="{int(height)}" allow="fullscreen" loading="lazy" '
-            f'style="border:1px solid #8884;border-radius:4px"></iframe>\n'
+            f'<img class="rerun-preview" src="{png_url}" alt="{html.escape(_preview_alt(name, contents))}" '
+            f'loading="lazy">\n'
+            f'<button type="button" class="rerun-open" title="{html.escape(detail)}" '
+            f'data-title="Rerun viewer: {esc_name}" data-viewer="{up}{VIEWER_DIR}/index.html" '
+            f'data-recording="{rec_url}" data-height="{int(height)}">{label}</button>'
             f"<script>{_EMBED_SCRIPT}</script>\n"
             f"<figcaption>{html.escape(caption)} "
             f'<a class="rerun-download" href="{rec_url}" download>Download {esc_name}</a> '
@@ -297,7 +363,13 @@ def _copy_recordings(app, exc):
         out.mkdir(parents=True, exist_ok=True)
     for n in names:
         shutil.copy2(src / n, out / n)
-    logger.info(f"dostudy_book: copied {len(names)} recording(s) to {out}")
+        try:  # the still image is drawn from the very file the page serves
+            write_preview(out / n, out / preview_name(n))
+        except Exception as exc:  # noqa: BLE001 - any failure is a warning that fails the -W build
+            logger.warning(
+                f"rerun-viewer: could not draw the still image of {n}: {type(exc).__name__}: {exc}"
+            )
+    logger.info(f"dostudy_book: copied {len(names)} recording(s) and drew their still images in {out}")
 
 
 def _clean_scripts(app, pagename, templatename, context, doctree):

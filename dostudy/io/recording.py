@@ -17,6 +17,15 @@ Conventions
   ``sensitivity/u_Pin_over_d/proposed_do/magnitude_db``.  By default one
   ``TimeSeriesView`` is made per (first segment, last segment) pair, so magnitudes
   and phases of one group land in separate views with a common unit.
+* How it looks follows :mod:`.style`: each view is titled with what it shows, its unit and
+  the x axis (``"torque transfer |y/d| [dB] vs log-frequency index"``); each series is named
+  by what tells it apart in its view (``"proposed"``) and coloured by the design it
+  identifies (no DO grey, conventional blue, proposed red); the legend sits in the corner
+  the data leave free and the y range is the data's, with room for the legend.  Up to three
+  views are stacked in one column, more go to tabs (one per group).  That layout
+  (:class:`~dostudy.io.style.RecordingLayout`) is stored in the recording as the property
+  ``dostudy_layout``, so the book's still image is drawn from the recording alone
+  (:func:`read_recording`, :func:`dostudy.io.plotting.recording_figure`).
 * Recordings are written with an explicit :class:`rerun.RecordingStream`, a fixed
   ``recording_id``, whole arrays through ``send_columns``, and ``disconnect()`` to
   write the footer; the file appears atomically (written to a temporary name first).
@@ -24,8 +33,9 @@ Conventions
 Where the book keeps them and how its viewer is staged is book tooling: ``tools/book_paths.py``
 and ``tools/viewer.py`` in the repository, not part of the package.
 
-This module is longer than 600 lines because the writers and the reader share one entity-path
-and blueprint convention that must stay in one place (about 630 lines, half docstrings).
+This module is longer than 600 lines because the writers and the reader share one entity-path,
+layout and blueprint convention that must stay in one place (about 720 lines, half docstrings);
+the colours, titles and legend rules themselves are in :mod:`.style`.
 """
 
 from __future__ import annotations
@@ -39,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidParameterError, OptionalDependencyError, RecordingError
+from . import style
 from ._inputs import as_1d_finite, frequency_grid, frequency_response
 
 try:  # rerun is an optional dependency (extra "recording")
@@ -65,6 +76,7 @@ __all__ = [
     "RecordingContents",
     "read_recording",
     "PALETTE",
+    "LAYOUT_PROPERTY",
 ]
 
 #: Integer sequence timeline of spectra: ``round(1000 · log10(f / 1 Hz))``.
@@ -76,20 +88,13 @@ _UNITS_PER_DECADE = 1000
 
 _SEGMENT = re.compile(r"^[A-Za-z0-9_.\-]+$")
 
-#: Line colours (RGB), given to legend names in first-seen order so that one system keeps
-#: its colour in every view of a recording (the viewer would otherwise colour by path).
-PALETTE = (
-    (31, 119, 180),
-    (255, 127, 14),
-    (44, 160, 44),
-    (214, 39, 40),
-    (148, 103, 189),
-    (140, 86, 75),
-    (227, 119, 194),
-    (127, 127, 127),
-    (188, 189, 34),
-    (23, 190, 207),
-)
+#: RGB colours of series that identify no design, in first-seen order (the design colours and
+#: every rule are in :mod:`dostudy.io.style`).
+PALETTE = tuple(style.to_rgb(c) for c in style.OTHER_COLOURS)
+#: Recording property that holds the layout (:class:`~dostudy.io.style.RecordingLayout`, JSON).
+LAYOUT_PROPERTY = "dostudy_layout"
+#: The horizontal axis of each timeline, as view titles name it.
+AXIS_NAMES = {"sequence": "log-frequency index", "duration": "time [s]"}
 
 
 def _require_rerun() -> None:
@@ -188,11 +193,6 @@ def _check_ids(path, application_id: str, recording_id: str) -> Path:
     return p
 
 
-def _legend_name(path: str) -> str:
-    parts = path.split("/")
-    return " / ".join(parts[1:-1]) if len(parts) > 2 else path
-
-
 def default_views(paths: Sequence[str]) -> dict[str, list[str]]:
     """Group entity paths into views: one per (first segment, last segment).
 
@@ -234,40 +234,104 @@ def _resolve_views(paths: list[str], views: Mapping[str, Sequence[str]] | None) 
     return out
 
 
-def _blueprint(views: dict[str, list[str]], ranges: dict[str, tuple[float, float]], timeline: str, kind: str):
-    blocks = []
-    for title, members in views.items():
-        lo = min(ranges[m][0] for m in members)
-        hi = max(ranges[m][1] for m in members)
-        if kind == "sequence":
-            start = rrb.TimeRangeBoundary.absolute(seq=int(lo))
-            end = rrb.TimeRangeBoundary.absolute(seq=int(hi))
-        else:
-            start = rrb.TimeRangeBoundary.absolute(seconds=float(lo))
-            end = rrb.TimeRangeBoundary.absolute(seconds=float(hi))
-        blocks.append(
-            rrb.TimeSeriesView(
-                origin="/",
-                contents=[f"+ /{m}" for m in members],
-                name=title,
-                axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(start=start, end=end)),
-                plot_legend=rrb.PlotLegend(visible=True),
-            )
-        )
-    layout = rrb.Vertical(*blocks) if len(blocks) <= 3 else rrb.Grid(*blocks)
-    return rrb.Blueprint(
-        layout,
-        rrb.BlueprintPanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="collapsed", timeline=timeline, play_state="paused"),
-    )
-
-
 @dataclass
 class _Column:
     path: str
     index: np.ndarray
     values: np.ndarray
+
+
+def _title_names(title: str, name: str) -> bool:
+    """True when ``title`` already says the legend ``name`` (every segment of it)."""
+    return all(seg.replace("_over_", "/") in title for seg in name.split(" / "))
+
+
+def _layout(
+    columns: list[_Column],
+    views: dict[str, list[str]],
+    timeline: str,
+    kind: str,
+    *,
+    titled: bool,
+    names: Mapping[str, str] | None = None,
+    colours: Mapping[str, str] | None = None,
+) -> style.RecordingLayout:
+    """The layout of a recording (see :mod:`.style`): titles, names, colours, ranges, legends.
+
+    ``titled``: the view titles are the caller's (else made from the entity paths).  ``names`` and
+    ``colours`` fix those of some entities (a recording read back keeps its own).
+    """
+    by_path = {c.path: c for c in columns}
+    all_names: dict[str, str] = {}
+    for members in views.values():
+        vnames = style.legend_names(members)
+        for m in members:
+            all_names.setdefault(m, (names or {}).get(m) or vnames[m])
+    # a series that is no design keeps one colour in the whole recording; the shades of a
+    # design's variants are chosen within each view (the plain design name keeps the colour)
+    others = style.series_colours(n for n in all_names.values() if style.design_of(n) is None)
+    all_colours: dict[str, str] = {}
+    out = []
+    for key, members in views.items():
+        vcols = style.series_colours(all_names[m] for m in members)
+        for m in members:
+            n = all_names[m]
+            all_colours.setdefault(m, (colours or {}).get(m) or others.get(n) or vcols[n])
+        title = key if titled else style.view_title(members)
+        x_lo = min(float(by_path[m].index[0]) for m in members)
+        x_hi = max(float(by_path[m].index[-1]) for m in members)
+        curves = [(by_path[m].index.astype(float), by_path[m].values) for m in members]
+        shown = not (len(members) == 1 and _title_names(title, all_names[members[0]]))
+        unit = style.quantity_label(members[0].rsplit("/", 1)[-1])[1]
+        corner, y_range = style.place_legend(
+            curves, (x_lo, x_hi), len(members) if shown else 0, min_span=style.min_span(unit)
+        )
+        out.append(
+            style.ViewLayout(title, AXIS_NAMES[kind], tuple(members), (x_lo, x_hi), y_range,
+                             corner if shown else None)
+        )
+    views_t = tuple(out)
+    return style.RecordingLayout(timeline, views_t, style.arrange(views_t), all_names, all_colours)
+
+
+def _blueprint(layout: style.RecordingLayout, kind: str):
+    blocks = []
+    for v in layout.views:
+        if kind == "sequence":
+            start = rrb.TimeRangeBoundary.absolute(seq=int(v.x_range[0]))
+            end = rrb.TimeRangeBoundary.absolute(seq=int(v.x_range[1]))
+        else:
+            start = rrb.TimeRangeBoundary.absolute(seconds=float(v.x_range[0]))
+            end = rrb.TimeRangeBoundary.absolute(seconds=float(v.x_range[1]))
+        legend = (
+            rrb.PlotLegend(corner=getattr(rrb.Corner2D, v.legend), visible=True)
+            if v.legend
+            else rrb.PlotLegend(visible=False)
+        )
+        blocks.append(
+            rrb.TimeSeriesView(
+                origin="/",
+                contents=[f"+ /{m}" for m in v.members],
+                name=v.name,
+                axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(start=start, end=end)),
+                axis_y=rrb.ScalarAxis(range=v.y_range, zoom_lock=False),
+                plot_legend=legend,
+            )
+        )
+    if layout.tabs is None:
+        root = rrb.Vertical(*blocks)
+    else:
+        tabs = [
+            rrb.Vertical(*[blocks[k] for k in ix], name=name) if len(ix) > 1 else blocks[ix[0]]
+            for name, ix in layout.tabs
+        ]
+        root = rrb.Tabs(*tabs, active_tab=0)
+    return rrb.Blueprint(
+        root,
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed", timeline=layout.timeline, play_state="paused"),
+    )
 
 
 def _write(
@@ -284,20 +348,18 @@ def _write(
     if dup:
         raise InvalidParameterError(f"entity paths recorded twice: {sorted(dup)}")
     resolved = _resolve_views(paths, views)
-    ranges = {c.path: (float(c.index[0]), float(c.index[-1])) for c in columns}
-    blueprint = _blueprint(resolved, ranges, timeline, kind)
+    layout = _layout(columns, resolved, timeline, kind, titled=views is not None)
+    blueprint = _blueprint(layout, kind)
 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    colours: dict[str, tuple[int, int, int]] = {}
-    for c in columns:
-        colours.setdefault(_legend_name(c.path), PALETTE[len(colours) % len(PALETTE)])
     rec = rr.RecordingStream(application_id, recording_id=recording_id)
     try:
         rec.save(tmp, default_blueprint=blueprint)
+        rec.send_property(LAYOUT_PROPERTY, rr.AnyValues(json=layout.to_json()))
         for c in columns:
-            name = _legend_name(c.path)
-            rec.log(c.path, rr.SeriesLines(names=name, colors=[colours[name]]), static=True)
+            colour = style.to_rgb(layout.colours[c.path])
+            rec.log(c.path, rr.SeriesLines(names=layout.names[c.path], colors=[colour]), static=True)
             if kind == "sequence":
                 time_col = rr.TimeColumn(timeline, sequence=c.index)
             else:
@@ -346,7 +408,9 @@ def write_spectra(
         ``{entity_path: (freq_hz, values)}`` with strictly increasing positive
         ``freq_hz`` [Hz] and finite real ``values`` of the same length.
     views : mapping, optional
-        ``{view title: [entity paths]}``; defaults to :func:`default_views`.
+        ``{view title: [entity paths]}``, the title saying what and the unit (the viewer
+        shows it as ``"<title> vs log-frequency index"``); defaults to :func:`default_views`,
+        titled from the entity paths (:func:`dostudy.io.style.view_title`).
 
     Returns
     -------
@@ -505,6 +569,8 @@ class RecordedSeries:
         The scalars, float64.
     name : str or None
         The legend name logged with the series.
+    colour : str or None
+        Its line colour ``"#rrggbb"`` as logged.
     """
 
     entity_path: str
@@ -512,6 +578,7 @@ class RecordedSeries:
     index: np.ndarray
     values: np.ndarray
     name: str | None = None
+    colour: str | None = None
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -523,13 +590,20 @@ class RecordedSeries:
 
 @dataclass(frozen=True)
 class RecordingContents:
-    """What :func:`read_recording` found in an ``.rrd`` file."""
+    """What :func:`read_recording` found in an ``.rrd`` file.
+
+    ``layout`` is the stored :class:`~dostudy.io.style.RecordingLayout` (``layout_stored``), or,
+    for a recording without one, the default layout of its series with their logged names
+    and colours.
+    """
 
     path: Path
     application_id: str
     recording_id: str
     series: dict[str, RecordedSeries] = field(default_factory=dict)
     has_blueprint: bool = False
+    layout: style.RecordingLayout | None = None
+    layout_stored: bool = False
 
     def __getitem__(self, entity: str) -> RecordedSeries:
         try:
@@ -588,18 +662,30 @@ def read_recording(path) -> RecordingContents:
         raise RecordingError(f"{str(p)!r} is not a readable rerun recording: {exc}") from exc
 
     names: dict[str, str] = {}
+    colours: dict[str, str] = {}
+    layout_json: str | None = None
     parts: dict[str, list[tuple[str, np.ndarray, np.ndarray]]] = {}
     for chunk in chunks:
         ep = chunk.entity_path.strip("/")
-        if ep.startswith("__"):
-            continue
         batch = chunk.to_record_batch()
         cols = batch.schema.names
+        if ep == f"__properties/{LAYOUT_PROPERTY}" and "json" in cols:
+            vals = batch.column("json").to_pylist()
+            if vals and vals[-1]:
+                layout_json = vals[-1][0]
+            continue
+        if ep.startswith("__"):
+            continue
         if chunk.is_static:
             if "SeriesLines:names" in cols:
                 vals = batch.column("SeriesLines:names").to_pylist()
                 if vals and vals[-1]:
                     names[ep] = vals[-1][0]
+            if "SeriesLines:colors" in cols:
+                vals = batch.column("SeriesLines:colors").to_pylist()
+                if vals and vals[-1]:
+                    rgba = int(vals[-1][0])
+                    colours[ep] = f"#{(rgba >> 24) & 255:02x}{(rgba >> 16) & 255:02x}{(rgba >> 8) & 255:02x}"
             continue
         if "Scalars:scalars" not in cols:
             continue
@@ -623,5 +709,29 @@ def read_recording(path) -> RecordingContents:
         idx = np.concatenate([i for _, i, _ in pieces])
         val = np.concatenate([v for _, _, v in pieces])
         order = np.argsort(idx, kind="stable")
-        series[ep] = RecordedSeries(ep, tls.pop(), idx[order], val[order], names.get(ep))
-    return RecordingContents(p, store.application_id, store.recording_id, series, has_bp)
+        series[ep] = RecordedSeries(ep, tls.pop(), idx[order], val[order], names.get(ep), colours.get(ep))
+    layout = _read_layout(p, layout_json, series, names, colours)
+    return RecordingContents(
+        p, store.application_id, store.recording_id, series, has_bp, layout, layout_json is not None
+    )
+
+
+def _read_layout(p: Path, text: str | None, series: dict[str, RecordedSeries], names, colours):
+    """The stored layout (checked against the series), or the default one of the series."""
+    if text is not None:
+        try:
+            layout = style.RecordingLayout.from_json(text)
+        except InvalidParameterError as exc:
+            raise RecordingError(f"{str(p)!r}: its {LAYOUT_PROPERTY} property is unreadable: {exc}") from exc
+        missing = sorted({m for v in layout.views for m in v.members} - set(series))
+        if missing:
+            raise RecordingError(f"{str(p)!r}: its layout names series it does not hold: {missing}")
+        return layout
+    timelines = {s.timeline for s in series.values()}
+    timeline = timelines.pop() if len(timelines) == 1 else None
+    if timeline is None:
+        return None
+    kind = "sequence" if timeline == LOG_FREQUENCY_TIMELINE else "duration"
+    cols = [_Column(ep, s.index, s.values) for ep, s in series.items()]
+    views = default_views(list(series))
+    return _layout(cols, views, timeline, kind, titled=False, names=names, colours=colours)

@@ -18,6 +18,7 @@ from numpy.testing import assert_allclose
 
 from dostudy.errors import InvalidParameterError
 from dostudy.io import plotting as P
+from dostudy.io import style
 from dostudy.models import hdd_models
 
 FREQ = np.logspace(1, 5, 301)
@@ -174,3 +175,73 @@ def test_nyquist_with_limits_keeps_them_without_matplotlib_complaints(caplog):
     np.testing.assert_allclose(ax.get_xlim(), (-3.0, 1.0), rtol=0, atol=1e-12)
     np.testing.assert_allclose(ax.get_ylim(), (-2.0, 2.0), rtol=0, atol=1e-12)
     assert not [r for r in caplog.records if "Ignoring fixed" in r.getMessage()]
+
+
+# --- colours per design and the still image of a recording --------------------------------
+
+
+def test_figures_colour_series_by_design():
+    from matplotlib.colors import to_hex
+
+    t = np.linspace(0, 0.01, 51)
+    one = np.ones(FREQ.size, dtype=complex)
+    fig = P.bode_figure({"no DO": one, "conventional DO (1000 Hz Q)": 2 * one, "proposed DO": 3 * one,
+                         "P_id C_DO, proposed DO alone": 4 * one, "P_n": 5 * one}, FREQ, phase=False)
+    got = {ln.get_label(): to_hex(ln.get_color()) for ln in fig.axes[0].get_lines()}
+    assert got["no DO"] == "#4d4d4d" and got["conventional DO (1000 Hz Q)"] == "#1f77b4"
+    assert got["proposed DO"] == "#d62728"
+    assert got["P_id C_DO, proposed DO alone"] == style.series_colours(
+        ["proposed DO", "P_id C_DO, proposed DO alone"])["P_id C_DO, proposed DO alone"]
+    assert got["P_n"] not in style.DESIGN_COLOURS.values()
+    fig = P.time_response_figure({"u [A]": {"proposed DO": (t, t)},
+                                  "y [rad]": {"no DO": (t, t), "proposed DO": (t, t)}})
+    assert {to_hex(ln.get_color()) for ax in fig.axes for ln in ax.get_lines()
+            if ln.get_label() == "proposed DO"} == {"#d62728"}
+    fig = P.psd_figure(FREQ, {"conventional": 1 / FREQ}, accumulated={"conventional": FREQ})
+    assert {to_hex(ax.get_lines()[0].get_color()) for ax in fig.axes} == {"#1f77b4"}
+    # an explicit colour wins
+    fig = P.magnitude_figure({"proposed": (FREQ, FREQ)}, styles={"proposed": {"color": "#123456"}})
+    assert to_hex(fig.axes[0].get_lines()[0].get_color()) == "#123456"
+
+
+def test_recording_figure_draws_the_recorded_data_as_laid_out(tmp_path):
+    from matplotlib.colors import to_hex
+
+    from dostudy.io import recording as R
+
+    spectra = {f"sensitivity/u_over_d/{k}/magnitude_db": (FREQ, np.log10(FREQ) * (j + 1))
+               for j, k in enumerate(("none", "conventional", "proposed"))}
+    rec = R.read_recording(R.write_spectra(tmp_path / "s.rrd", "t", "s", spectra))
+    fig = P.recording_figure(rec)
+    (ax,) = fig.axes
+    (view,) = rec.layout.views
+    assert ax.get_title() == view.title == "sensitivity |u_over_d| [dB]".replace("u_over_d", "u/d")
+    assert ax.get_xscale() == "log" and ax.get_xlabel() == "frequency [Hz]"
+    assert_allclose(ax.get_ylim(), view.y_range, rtol=1e-12, atol=0)
+    lines = ax.get_lines()
+    assert [ln.get_label() for ln in lines] == ["none", "conventional", "proposed"]
+    for ln, m in zip(lines, view.members, strict=True):
+        assert_allclose(ln.get_xdata(), rec[m].frequency_hz, rtol=0, atol=0)
+        assert_allclose(ln.get_ydata(), rec[m].values, rtol=0, atol=0)
+        assert to_hex(ln.get_color()) == rec[m].colour
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["none", "conventional", "proposed"]
+    # a time series: seconds on a linear axis; tabs become rows
+    t = np.linspace(0.0, 0.5, 21)
+    ts = R.read_recording(R.write_time_series(tmp_path / "t.rrd", "t", "t", {"r/y/none/pos_rad": (t, t)}))
+    (ax,) = P.recording_figure(ts).axes
+    assert ax.get_xlabel() == "time [s]" and ax.get_xscale() == "linear"
+    assert_allclose(ax.get_lines()[0].get_xdata(), t, rtol=0, atol=1e-9)
+    assert ax.get_legend() is None, "one series named by the title: no legend"
+
+
+def test_recording_figure_tabs_become_rows(tmp_path, models):
+    from dostudy.io import recording as R
+
+    rec = R.read_recording(R.write_bode(tmp_path / "b.rrd", "t", "b",
+                                        {"plant/P_id": models.P_id, "open_loop/L": models.P_r}, FREQ))
+    fig = P.recording_figure(rec)
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in shown] == [v.title for v in rec.layout.views]
+    assert len(fig.axes) == 4 and rec.layout.tabs is not None
+    with pytest.raises(InvalidParameterError, match="layout"):
+        P.recording_figure(object())

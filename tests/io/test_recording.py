@@ -18,6 +18,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from dostudy.errors import InvalidParameterError, RecordingError
 from dostudy.io import recording as R
+from dostudy.io import style
 from dostudy.models import hdd_models
 
 FREQ = np.logspace(1, 5, 401)  # 10 Hz .. 100 kHz, 100 points per decade
@@ -229,3 +230,130 @@ def test_read_recording_errors(tmp_path):
     junk.write_bytes(b"this is not a rerun file" * 10)
     with pytest.raises(RecordingError):
         R.read_recording(junk)
+
+
+# --- colours, names, titles and layout (dostudy.io.style) ---------------------------------
+
+
+def _blueprint_views(path):
+    """``{view name: {"contents", "legend_visible", "corner", "y_range"}}`` and the container kinds,
+    read from the blueprint stored in a recording (what the viewer shows)."""
+    import rerun.chunk as rrc
+
+    reader = rrc.RrdReader(path)
+    by_view: dict[str, dict] = {}
+    kinds = []
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        batch = chunk.to_record_batch()
+        cols = batch.schema.names
+        ep = chunk.entity_path.strip("/")
+        if ep.startswith("container/") and "ContainerBlueprint:container_kind" in cols:
+            kinds.append(batch.column("ContainerBlueprint:container_kind").to_pylist()[-1][0])
+        if not ep.startswith("view/"):
+            continue
+        view = ep.split("/")[1]
+        d = by_view.setdefault(view, {})
+        for col, key in (("ViewBlueprint:display_name", "name"), ("ViewContents:query", "contents"),
+                         ("PlotLegend:visible", "legend_visible"), ("PlotLegend:corner", "corner"),
+                         ("ScalarAxis:range", "y_range")):
+            if col in cols:
+                val = batch.column(col).to_pylist()[-1]
+                d[key] = val if key == "contents" else val[0]
+    return {d.pop("name"): d for d in by_view.values()}, kinds
+
+
+def _design_spectra():
+    f = FREQ
+    u = np.log10(f)
+    return {
+        "sensitivity/u_Pin_over_d/none/magnitude_db": (f, 10 * u - 40),
+        "sensitivity/u_Pin_over_d/conventional/magnitude_db": (f, 10 * u - 42),
+        "sensitivity/u_Pin_over_d/proposed/magnitude_db": (f, 10 * u - 44),
+        "open_loop/P_id_C_tot_proposed_do/magnitude_db": (f, -20 * u + 60),
+        "open_loop/P_id_C_DO_proposed_do/magnitude_db": (f, -20 * u + 50),
+        "open_loop/P_id_C/magnitude_db": (f, -20 * u + 40),
+    }
+
+
+def test_designs_get_their_colours_and_names_say_what_differs(tmp_path):
+    rec = R.read_recording(R.write_spectra(tmp_path / "d.rrd", "t", "d", _design_spectra()))
+    colour = {ep: s.colour for ep, s in rec.series.items()}
+    assert colour["sensitivity/u_Pin_over_d/none/magnitude_db"] == "#4d4d4d"
+    assert colour["sensitivity/u_Pin_over_d/conventional/magnitude_db"] == "#1f77b4"
+    assert colour["sensitivity/u_Pin_over_d/proposed/magnitude_db"] == "#d62728"
+    # in the open-loop view the first proposed reading keeps red, the second is a lighter red;
+    # the loop without a design word takes a colour that means no design
+    assert colour["open_loop/P_id_C_tot_proposed_do/magnitude_db"] == "#d62728"
+    assert colour["open_loop/P_id_C_DO_proposed_do/magnitude_db"] == style.series_colours(
+        ["proposed", "proposed (variant)"])["proposed (variant)"]
+    assert colour["open_loop/P_id_C/magnitude_db"] not in style.DESIGN_COLOURS.values()
+    assert rec["sensitivity/u_Pin_over_d/proposed/magnitude_db"].name == "proposed"
+    assert rec["open_loop/P_id_C_DO_proposed_do/magnitude_db"].name == "P_id_C_DO_proposed_do"
+    assert rec.layout_stored and rec.layout.colours == colour
+
+
+def test_blueprint_titles_legends_and_ranges_are_the_stored_layout(tmp_path):
+    path = R.write_spectra(tmp_path / "b.rrd", "t", "b", _design_spectra())
+    rec = R.read_recording(path)
+    views, kinds = _blueprint_views(path)
+    assert set(views) == {
+        "sensitivity |u_Pin/d| [dB] vs log-frequency index",
+        "open loop: magnitude [dB] vs log-frequency index",
+    }
+    assert kinds == [3], "two views stacked in one column (Vertical), no grid"
+    corners = {c: k + 1 for k, c in enumerate(("LeftTop", "RightTop", "LeftBottom", "RightBottom"))}
+    for v in rec.layout.views:
+        bp = views[v.name]
+        assert bp["contents"] == [f"+ /{m}" for m in v.members]
+        assert bp["legend_visible"] is True and bp["corner"] == corners[v.legend]
+        assert_allclose(bp["y_range"], v.y_range, rtol=1e-12, atol=0)
+        data = np.concatenate([rec[m].values for m in v.members])
+        assert v.y_range[0] < data.min() and v.y_range[1] > data.max()
+    # rising sensitivities leave the top left free, falling loops the top right
+    assert {v.title: v.legend for v in rec.layout.views} == {
+        "sensitivity |u_Pin/d| [dB]": "LeftTop", "open loop: magnitude [dB]": "RightTop"}
+
+
+def test_many_views_go_to_tabs_and_a_lone_named_series_has_no_legend(tmp_path, models):
+    path = R.write_bode(tmp_path / "t.rrd", "t", "t",
+                        {"plant/P_id": models.P_id, "plant/P_n": models.P_n, "open_loop/L": models.P_r}, FREQ)
+    rec = R.read_recording(path)
+    assert rec.layout.tabs == (("plant", (0, 1)), ("open loop", (2, 3)))
+    views, kinds = _blueprint_views(path)
+    assert sorted(kinds) == [1, 3, 3], "tabs of two columns"
+    alone = views["open loop |L| [dB] vs log-frequency index"]
+    assert alone["legend_visible"] is False
+
+
+def test_given_view_titles_get_the_axis_and_time_series_say_seconds(tmp_path):
+    spectra = {"a/x/magnitude_db": (FREQ, 0 * FREQ), "b/y/magnitude_db": (FREQ, 1 + 0 * FREQ)}
+    rec = R.read_recording(R.write_spectra(tmp_path / "v.rrd", "t", "v", spectra,
+                                           views={"both bounds [dB]": list(spectra)}))
+    (view,) = rec.layout.views
+    assert view.name == "both bounds [dB] vs log-frequency index"
+    assert [rec.layout.names[m] for m in view.members] == ["a / x", "b / y"]
+    t = np.linspace(0.0, 1.0, 11)
+    ts = R.write_time_series(tmp_path / "ts.rrd", "t", "ts", {"resp/y/none/position_rad": (t, t)})
+    rec = R.read_recording(ts)
+    assert rec.layout.views[0].name == "resp y none: position [rad] vs time [s]"
+
+
+def test_a_recording_without_a_stored_layout_gets_the_default_one(tmp_path):
+    import rerun as rr
+
+    path = tmp_path / "old.rrd"
+    stream = rr.RecordingStream("t", recording_id="old")
+    stream.save(path)
+    idx = R.log_frequency_index(FREQ)
+    for name, rgb in (("none", (1, 2, 3)), ("proposed", (4, 5, 6))):
+        ep = f"g/{name}/magnitude_db"
+        stream.log(ep, rr.SeriesLines(names=f"old {name}", colors=[rgb]), static=True)
+        stream.send_columns(ep, indexes=[rr.TimeColumn(R.LOG_FREQUENCY_TIMELINE, sequence=idx)],
+                            columns=rr.Scalars.columns(scalars=np.zeros(idx.size)))
+    stream.disconnect()
+    rec = R.read_recording(path)
+    assert not rec.layout_stored
+    assert [v.title for v in rec.layout.views] == ["g: magnitude [dB]"]
+    # what the file says is kept: its names and colours, not today's rules
+    assert rec.layout.names == {"g/none/magnitude_db": "old none", "g/proposed/magnitude_db": "old proposed"}
+    assert rec.layout.colours == {"g/none/magnitude_db": "#010203", "g/proposed/magnitude_db": "#040506"}

@@ -203,25 +203,58 @@ def _stage_fake_viewer(src: Path, version: str) -> None:
     (vdir / "VERSION").write_text(version + "\n")
 
 
-def test_rerun_viewer_directive_embeds_absolute_url_iframe(tmp_path):
+def _spectra_recording(path: Path) -> Path:
+    from dostudy.io import recording
+
+    f = np.geomspace(10.0, 1e5, 60)
+    designs = ("none", "proposed")
+    return recording.write_spectra(path, "dostudy", "01_a/bode", {
+        f"sens/u_over_d/{k}/magnitude_db": (f, np.log10(f) * (j + 1)) for j, k in enumerate(designs)
+    })
+
+
+def test_rerun_viewer_directive_embeds_a_still_image_and_a_button(tmp_path):
     _stage_fake_viewer(tmp_path, importlib.metadata.version("rerun-sdk"))
     (tmp_path / "recordings").mkdir()
-    (tmp_path / "recordings" / "01_a_bode.rrd").write_bytes(b"rrd bytes")
+    rec = _spectra_recording(tmp_path / "recordings" / "01_a_bode.rrd")
     index = "Top\n===\n\n.. toctree::\n\n   sub/page\n\n.. rerun-viewer:: 01_a_bode.rrd\n   :caption: Bode\n"
     page = "Sub\n===\n\n.. rerun-viewer:: 01_a_bode.rrd\n   :height: 300\n"
     out, warnings = _sphinx_build(tmp_path, {"index.rst": index, "sub/page.rst": page})
     assert "WARNING" not in warnings, warnings
     top = (out / "index.html").read_text()
-    assert 'data-viewer="rerun-viewer/index.html"' in top
+    # nothing of the viewer on the page until the button is clicked: no iframe in the markup
+    assert "<iframe" not in top
+    assert 'class="rerun-open"' in top and 'data-viewer="rerun-viewer/index.html"' in top
     assert 'data-recording="recordings/01_a_bode.rrd"' in top
-    assert "new URL(f.getAttribute('data-recording'),here).href" in top  # absolute, from window.location
+    assert ">Open the interactive viewer (&lt;1 MB download)</button>" in top  # the fake viewer is tiny
+    assert "new URL(b.getAttribute('data-recording'),here).href" in top  # absolute, from window.location
+    assert "addEventListener('click'" in top and "theme','light'" in top
+    assert '<img class="rerun-preview" src="recordings/01_a_bode.preview.png"' in top
+    assert 'alt="Still image of the recording 01_a_bode.rrd: sens |u/d| [dB]"' in top
     assert 'href="recordings/01_a_bode.rrd" download' in top and "Bode" in top
-    assert 'loading="lazy"' in top
     assert "mathjax" in top.lower(), "MathJax must load on pages without math too (math in the navigation)"
     sub = (out / "sub" / "page.html").read_text()
-    assert 'data-recording="../recordings/01_a_bode.rrd"' in sub and 'height="300"' in sub
-    assert (out / "recordings" / "01_a_bode.rrd").read_bytes() == b"rrd bytes"
+    assert 'data-recording="../recordings/01_a_bode.rrd"' in sub and 'data-height="300"' in sub
+    assert 'src="../recordings/01_a_bode.preview.png"' in sub
+    assert (out / "recordings" / "01_a_bode.rrd").read_bytes() == rec.read_bytes()
+    png = (out / "recordings" / "01_a_bode.preview.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and check_book.ink_fraction(png) > check_book.MIN_INK_FRACTION
     assert (out / "rerun-viewer" / "index.html").is_file()
+
+
+def test_the_button_states_the_download_size():
+    assert dostudy_book.open_button_text(43.4) == "Open the interactive viewer (≈43 MB download)"
+    assert dostudy_book.open_button_text(0.2) == "Open the interactive viewer (<1 MB download)"
+    assert check_book.OPEN_BUTTON.match(dostudy_book.open_button_text(46.7))
+    assert dostudy_book.preview_name("05_x_time.rrd") == "05_x_time" + check_book.PREVIEW_SUFFIX
+
+
+def test_a_recording_whose_still_image_cannot_be_drawn_is_a_warning(tmp_path):
+    _stage_fake_viewer(tmp_path, importlib.metadata.version("rerun-sdk"))
+    (tmp_path / "recordings").mkdir()
+    (tmp_path / "recordings" / "01_a_junk.rrd").write_bytes(b"not a recording")
+    _, warnings = _sphinx_build(tmp_path, {"index.rst": "T\n=\n\n.. rerun-viewer:: 01_a_junk.rrd\n"})
+    assert "could not draw the still image of 01_a_junk.rrd" in warnings
 
 
 def test_rerun_viewer_caption_keys_spectra_and_warns_from_disk(tmp_path):
@@ -247,6 +280,7 @@ def test_rerun_viewer_caption_keys_spectra_and_warns_from_disk(tmp_path):
     assert dostudy_book.FREQUENCY_KEY in figures[0] and "5000 = 100 kHz" in figures[0]
     assert dostudy_book.FREQUENCY_KEY not in figures[1]
     assert "window.location.protocol==='file:'" in top and "needs the book served over" in top
+    assert "b.disabled=true" in top, "from disk the button is disabled and the message says why"
 
 
 def test_rerun_viewer_directive_warns_on_missing_recording_or_viewer(tmp_path):
