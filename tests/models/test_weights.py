@@ -63,3 +63,22 @@ def test_table2_claims_of_the_text():
 def test_bad_weight_parameters(args, match):
     with pytest.raises(InvalidParameterError, match=match):
         sp_weight(*args)
+
+
+def test_sensor_noise_weight_shape_and_errors():
+    import math
+
+    import pytest
+
+    from dostudy.errors import InvalidParameterError
+    from dostudy.models.weights import sensor_noise_weight
+
+    Wn = sensor_noise_weight(1e-3, 2.0e4, 100.0)
+    mag = lambda f: abs(complex(Wn(2j * math.pi * f)))  # noqa: E731
+    assert math.isclose(mag(1.0), 1e-3, rel_tol=1e-6)
+    assert math.isclose(mag(1e12), 0.1, rel_tol=1e-6)
+    assert math.isclose(mag(2.0e4), 1e-3 * math.sqrt(2), rel_tol=1e-2)  # the corner: +3 dB
+    assert sensor_noise_weight(1e-3, 2.0e4, 1.0).poles().size == 0
+    for bad in ((0.0, 2e4, 10.0), (1e-3, -1.0, 10.0), (1e-3, 2e4, 0.5), (float("nan"), 2e4, 10.0)):
+        with pytest.raises(InvalidParameterError):
+            sensor_noise_weight(*bad)

@@ -12,7 +12,6 @@ from numpy.testing import assert_allclose
 
 from dostudy.studies import hdd
 
-
 #: The earlier default reading, kept as a named alternative of every option.
 PAPER_READING = dict(design_level="paper", metric_loop="do", baseline_rule="w1_cutoff")
 

@@ -136,3 +136,29 @@ def test_theorem1_check_is_strict_about_the_sign_of_the_abscissa():
     p = 1 / (1j * w + 1)
     assert_allclose([complex(E(1j * wk)) for wk in w], 0.5 / (0.5 + 0.5 * p), rtol=1e-12)
     assert_allclose([complex(U(1j * wk)) for wk in w], 0.5 * p / (0.5 + 0.5 * p), rtol=1e-12)
+
+
+# ---------------------------------------------------------------- the noise-aware design
+def test_noise_aware_design_rolls_off_and_its_objective_is_rechecked():
+    from dostudy.models.weights import sensor_noise_weight
+    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+
+    m = hdd_models()
+    W1, W2 = table2_weights()
+    Wn = sensor_noise_weight(1e-2, 2.0e4, 100.0)
+    qd = design_q(m.P_id, m.P_n, W1, W2, sensor_noise=Wn)
+    assert qd.theorem1.stable and qd.sensor_noise is Wn
+    # the paper's objective, rebuilt here from eq. (12) itself
+    P = fictitious_plant(m.P_id, m.P_n)
+    objective = hinf_norm(generalized_plant(P, W1, W2).lft(qd.Q))
+    assert_allclose(qd.objective_gamma, objective, rtol=HINF_RTOL)
+    # the design problem's norm bounds the w channel too: objective <= gamma
+    assert qd.objective_gamma <= qd.gamma * (1 + HINF_RTOL)
+    assert_allclose(qd.gamma, hinf_norm(qd.plant.lft(qd.Q)), rtol=HINF_RTOL)
+    # Q rolls off: far below 0 dB at 1 MHz, where the paper-level Q keeps |Q| close to 1
+    paper = design_q(m.P_id, m.P_n, W1, W2)
+    w = 2 * np.pi * np.array([1e6, 1e8])
+    q_noise = np.abs(control.frequency_response(qd.Q, w).magnitude).ravel()
+    q_paper = np.abs(control.frequency_response(paper.Q, w).magnitude).ravel()
+    assert np.all(q_noise < 0.1) and np.all(q_paper > 0.5)
+    assert_allclose(paper.objective_gamma, paper.gamma, rtol=HINF_RTOL)

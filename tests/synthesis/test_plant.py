@@ -190,3 +190,26 @@ def test_pbh_threshold_scales_with_the_norm_of_the_matrices():
     with pytest.raises(NotStabilizableError, match="detectable"):
         check_detectable([[1e-8, 1.0]], A)
     check_detectable([[1e-5, 1.0]], A)
+
+
+# ---------------------------------------------------------------- the sensor-noise channel
+def test_generalized_plant_with_sensor_noise_adds_only_the_n_column():
+    m = hdd_models()
+    W1, W2 = table2_weights()
+    P = fictitious_plant(m.P_id, m.P_n)
+    Wn = control.tf([1e-2 / 1e5, 1e-2], [1 / 1e7, 1.0])
+    G0 = generalized_plant(P, W1, W2)
+    G = generalized_plant(P, W1, W2, Wn=Wn)
+    assert (G.nw, G.nu, G.nz, G.ny) == (2, 1, 2, 1)
+    assert G.sys.input_labels == ["w", "n", "u_Q"]
+    assert G.sys.nstates == G0.sys.nstates + 1
+    # the w and u_Q columns are eq. (12) unchanged; n reaches y through Wn and nothing else
+    for j_new, j_old in ((0, 0), (2, 1)):
+        for i in range(3):
+            assert_same_frf(G.sys[i, j_new], G0.sys[i, j_old])
+    assert_same_frf(G.sys[2, 1], control.ss(Wn))
+    for i in (0, 1):
+        resp = control.frequency_response(G.sys[i, 1], np.geomspace(1.0, 1e7, 20))
+        assert np.max(np.abs(resp.magnitude)) == 0.0
+    # D21 = [D_p, Wn(inf)] has full row rank: the problem becomes regular
+    assert np.linalg.matrix_rank(G.D21) == 1 and np.linalg.matrix_rank(G0.D21) == 0
