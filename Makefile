@@ -85,6 +85,8 @@ viewer: $(STAMP)
 
 # Render only (from the committed notebook outputs and the recordings on disk).
 book-html: $(STAMP) viewer
+	@# block-diagram SVGs, notebook thumbnails and the landing page's generated includes
+	$(PY) tools/thumbnails.py
 	@echo "==> book: jupyter-book build -W -n --keep-going book"
 	$(JB) build -W -n --keep-going book
 

@@ -110,9 +110,10 @@ HEADLINE_STATUS: dict[str, str] = {
     "C14": "not reproduced",
     "C15": "not reproduced",
     "C18": "not reproduced",
+    "K3": "pass",
 }
 #: Rows of the claims file shown under the headline (their numbers are the study's).
-HEADLINE_ROWS = ("C9", "C10", "C5", "C14", "C18")
+HEADLINE_ROWS = ("C9", "C10", "C5", "C14", "C18", "K3")
 
 
 @dataclass

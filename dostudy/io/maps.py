@@ -28,7 +28,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without matplotl
 else:
     _MPL_IMPORT_ERROR = None
 
-__all__ = ["DESIGN_COLOURS", "MAP_METRICS", "design_colour", "robustness_map_figure"]
+__all__ = ["DESIGN_COLOURS", "MAP_METRICS", "design_colour", "robustness_map_figure", "tradeoff_figure"]
 
 #: Fixed colours of the study's designs (no DO, conventional DO, proposed DO).
 DESIGN_COLOURS = {"none": "#4d4d4d", "conventional": "#1f77b4", "proposed": "#d62728"}
@@ -258,6 +258,56 @@ def robustness_map_figure(
         fontsize="small",
         frameon=False,
     )
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def tradeoff_figure(table: pd.DataFrame, proposed: dict, *, title: str | None = None) -> Figure:
+    """The conventional DO's robustness against its PES reduction, with the proposed DO as a point.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows of :func:`dostudy.studies.hdd.baseline.conventional_tradeoff` (columns ``family``,
+        ``order``, ``bandwidth_hz`` [Hz], ``stable``, ``r1``, ``gm_db`` [dB],
+        ``pes_change_vs_none_pct`` [%]); unstable rows are left out of the curves.
+    proposed : dict
+        ``{"r1": ..., "gm_db": ..., "pes_change_vs_none_pct": ...}`` of the proposed DO's loop.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: ``r1`` and the gain margin [dB] against the PES reduction relative to no
+        DO [%]; one curve per (family, order), swept over the Q bandwidth.
+    """
+    _require_mpl()
+    need = ("family", "order", "bandwidth_hz", "stable", "r1", "gm_db", "pes_change_vs_none_pct")
+    missing = [c for c in need if c not in table.columns]
+    if missing:
+        raise InvalidParameterError(f"tradeoff_figure: table lacks columns {missing}")
+    for k in ("r1", "gm_db", "pes_change_vs_none_pct"):
+        if k not in proposed or not np.isfinite(proposed[k]):
+            raise InvalidParameterError(f"tradeoff_figure: proposed[{k!r}] must be a finite number")
+    fig = Figure(figsize=(7.6, 3.4), layout="constrained")
+    axes = fig.subplots(1, 2, sharex=True)
+    ok = table[table["stable"].astype(bool)]
+    styles = {"butterworth": "-", "binomial": "--"}
+    shades = ("#1f77b4", "#6baed6", "#08519c", "#9ecae1")
+    groups = list(ok.groupby(["family", "order"], sort=True))
+    for ax, key, label in ((axes[0], "r1", r"$r_1$ of the total loop [-]"),
+                           (axes[1], "gm_db", "gain margin of the total loop [dB]")):
+        for k, ((fam, order), g) in enumerate(groups):
+            g = g.sort_values("bandwidth_hz")
+            ax.plot(g["pes_change_vs_none_pct"], g[key], linestyle=styles.get(fam, "-"),
+                    color=shades[k % len(shades)], label=f"conventional, {fam} {order}")
+        ax.plot([proposed["pes_change_vs_none_pct"]], [proposed[key]], marker="*", markersize=13,
+                linestyle="none", color=DESIGN_COLOURS["proposed"], label="proposed DO")
+        ax.set_xlabel("PES variance reduction vs no DO [%]")
+        ax.set_ylabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(loc="lower left", fontsize="small", frameon=True)
     if title:
         fig.suptitle(title)
     return fig

@@ -197,7 +197,7 @@ def test_the_real_headline_holds():
 def test_intro_cites_exactly_the_checked_claims():
     intro = (ROOT / "book" / "intro.md").read_text()
     para = intro.split("**Headline.**", 1)[1].split("\n\n", 1)[0]
-    assert set(re.findall(r"\bC\d+\b", para)) == set(T.HEADLINE_STATUS)
+    assert set(re.findall(r"\b[CK]\d+\b", para)) == set(T.HEADLINE_STATUS)
     assert "```{include} _static/thumbs/headline.md" in intro
     assert "```{include} _static/thumbs/figure_map.md" in intro
     assert "```{claims-summary} ../data/results/claims.csv" in intro
