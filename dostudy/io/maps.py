@@ -28,7 +28,14 @@ except ImportError as exc:  # pragma: no cover - exercised only without matplotl
 else:
     _MPL_IMPORT_ERROR = None
 
-__all__ = ["DESIGN_COLOURS", "MAP_METRICS", "design_colour", "robustness_map_figure", "tradeoff_figure"]
+__all__ = [
+    "DESIGN_COLOURS",
+    "MAP_METRICS",
+    "design_colour",
+    "robustness_map_figure",
+    "tradeoff_figure",
+    "compensator_stability_figure",
+]
 
 #: Fixed colours of the study's designs (no DO, conventional DO, proposed DO).
 DESIGN_COLOURS = {"none": "#4d4d4d", "conventional": "#1f77b4", "proposed": "#d62728"}
@@ -308,6 +315,49 @@ def tradeoff_figure(table: pd.DataFrame, proposed: dict, *, title: str | None = 
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(loc="lower left", fontsize="small", frameon=True)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def compensator_stability_figure(landscapes: dict, *, title: str | None = None) -> Figure:
+    """Which compensators of the eq. (23) grid give a stable realized loop, one panel per search.
+
+    Parameters
+    ----------
+    landscapes : dict
+        ``{panel title: landscape}``, each the ``landscape`` frame of
+        :class:`dostudy.do.metric.CompensatorOptimum` (columns ``stage``, ``tau_c1`` [rad/s],
+        ``zeta_c1`` [-], ``stable``); only the ``"grid"`` stage is drawn.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``tau / 2 pi`` [Hz] (log) against ``zeta``: stable candidates as dots, unstable ones as
+        crosses, with the count in each panel's title.
+    """
+    _require_mpl()
+    if not landscapes:
+        raise InvalidParameterError("compensator_stability_figure: give at least one landscape")
+    fig = Figure(figsize=(3.3 * len(landscapes) + 0.6, 3.2), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(landscapes), sharey=True))
+    for ax, (name, lan) in zip(axes, landscapes.items(), strict=True):
+        missing = [c for c in ("stage", "tau_c1", "zeta_c1", "stable") if c not in lan.columns]
+        if missing:
+            raise InvalidParameterError(f"landscape {name!r} lacks columns {missing}")
+        g = lan[lan["stage"] == "grid"]
+        st = g["stable"].astype(bool).to_numpy()
+        f = g["tau_c1"].to_numpy() / (2 * np.pi)
+        z = g["zeta_c1"].to_numpy()
+        ax.scatter(f[st], z[st], s=14, color="#2b8cbe", label="stable")
+        ax.scatter(f[~st], z[~st], s=30, marker="x", color=DESIGN_COLOURS["proposed"], label="unstable")
+        ax.set_xscale("log")
+        ax.set_xlabel(r"compensator $\tau / 2\pi$ [Hz]")
+        ax.set_title(f"{name}\n{int((~st).sum())} of {st.size} unstable", fontsize="medium")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel(r"compensator $\zeta$ [-]")
+    axes[0].legend(loc="upper left", fontsize="small", frameon=True)
     if title:
         fig.suptitle(title)
     return fig

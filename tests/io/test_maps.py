@@ -173,3 +173,43 @@ def test_a_computed_map_renders():
     n_unstable = int((~rm.frame.stable).sum())
     assert n_unstable >= 1 and len(_hatched(fig.axes[0], "xxx")) == n_unstable
     assert _meshes(fig)[0].get_array().count() == int(rm.frame.stable.sum())
+
+
+# ---------------------------------------------------------------- trade-off and compensator maps
+def _tradeoff_table():
+    rows = []
+    for fam in ("butterworth", "binomial"):
+        for k, bw in enumerate((100.0, 300.0, 1000.0)):
+            rows.append(dict(family=fam, order=2, bandwidth_hz=bw, stable=k < 2, r1=0.6 - 0.1 * k,
+                             gm_db=10.0 - k, pes_change_vs_none_pct=5.0 * (k + 1)))
+    return pd.DataFrame(rows)
+
+
+def test_tradeoff_figure_draws_only_stable_rows_and_the_proposed_point():
+    fig = M.tradeoff_figure(_tradeoff_table(), {"r1": 0.58, "gm_db": 10.6, "pes_change_vs_none_pct": 62.0})
+    ax_r1, ax_gm = fig.axes[:2]
+    curves = [ln for ln in ax_r1.get_lines() if ln.get_label().startswith("conventional")]
+    assert len(curves) == 2
+    for ln in curves:  # the unstable 1 kHz rows are left out
+        assert list(ln.get_xdata()) == [5.0, 10.0]
+    star = [ln for ln in ax_gm.get_lines() if ln.get_label() == "proposed DO"][0]
+    assert list(star.get_xdata()) == [62.0] and list(star.get_ydata()) == [10.6]
+    with pytest.raises(InvalidParameterError, match="lacks columns"):
+        point = {"r1": 0.5, "gm_db": 1, "pes_change_vs_none_pct": 1}
+        M.tradeoff_figure(_tradeoff_table().drop(columns="r1"), point)
+    with pytest.raises(InvalidParameterError, match="finite"):
+        M.tradeoff_figure(_tradeoff_table(), {"r1": math.nan, "gm_db": 1, "pes_change_vs_none_pct": 1})
+
+
+def test_compensator_stability_figure_counts_the_unstable_grid_points():
+    lan = pd.DataFrame(dict(stage=["grid"] * 4 + ["refine"], tau_c1=[1e4, 2e4, 1e4, 2e4, 1.5e4],
+                            zeta_c1=[0.1, 0.1, 0.5, 0.5, 0.3], stable=[True, False, True, False, False]))
+    fig = M.compensator_stability_figure({"demo": lan})
+    ax = fig.axes[0]
+    assert "2 of 4 unstable" in ax.get_title()
+    offsets = [c.get_offsets() for c in ax.collections]
+    assert [len(o) for o in offsets] == [2, 2]  # the refine row is not drawn
+    with pytest.raises(InvalidParameterError):
+        M.compensator_stability_figure({})
+    with pytest.raises(InvalidParameterError, match="lacks columns"):
+        M.compensator_stability_figure({"bad": lan.drop(columns="stable")})
