@@ -16,7 +16,6 @@ from .analyses import (
     PESResult,
     accumulated_pes,
     band_covering,
-    design_level_table,
     fig9_time_responses,
     frequency_grid,
     frequency_responses,
@@ -25,12 +24,12 @@ from .analyses import (
     interpretation_sweep,
     loop_metrics,
     margins_hz,
-    metric_degeneracy,
     pes_comparison,
     response_hz,
     welch_psd,
 )
 from .config import CONFIG, StudyConfig
+from .design_level import design_level_table, metric_degeneracy
 from .interpretation import INTERPRETATION_OPTIONS, Interpretation
 from .pipeline import Study, build_study, realizable_level
 

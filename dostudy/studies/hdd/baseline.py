@@ -18,6 +18,9 @@ modulus margin ``r1 = min_w |1 + L_total(j w)|`` of the total loop ``L_total = P
 Every function takes the plants, the outer controller and the proposed loop as arguments
 (nothing is read from the default study), frequencies in [Hz].
 
+The module is longer than 600 lines because the three steps share one table format and its
+sentinels (below); split, each would repeat the column conventions.
+
 Sentinels (no NaN anywhere)
 ---------------------------
 Rows whose closed loop is unstable have ``stable=False``, and every metric column holds
