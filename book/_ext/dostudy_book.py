@@ -68,10 +68,12 @@ _EMBED_SCRIPT = (
     # opened from disk the wasm viewer cannot fetch anything and stays on its loading screen
     # without a word: say why and what to run instead (the still image stays)
     "if(window.location.protocol==='file:'){b.disabled=true;var m=document.createElement('p');"
-    "m.className='rerun-file-warning';m.textContent='The interactive Rerun viewer needs the book "
-    "served over HTTP (a page opened from disk cannot load it): run  python -m http.server "
-    "--directory book/_build/html 8000  and open http://127.0.0.1:8000/, or open the recording "
-    "with the download link below. The image above shows the same data.';b.after(m);return;}"
+    "var c=function(t){var e=document.createElement('code');e.textContent=t;return e;};"
+    "m.className='rerun-file-warning';m.append('The interactive Rerun viewer needs the book "
+    "served over HTTP (a page opened from disk cannot load it): run ',"
+    "c('python -m http.server --directory book/_build/html 8000'),' and open ',"
+    "c('http://127.0.0.1:8000/'),', or open the recording with the download link below. "
+    "The image above shows the same data.');b.after(m);return;}"
     "b.addEventListener('click',function(){var f=document.createElement('iframe');"
     "f.className='rerun-viewer';f.title=b.getAttribute('data-title');"
     "f.setAttribute('data-recording',b.getAttribute('data-recording'));"

@@ -271,27 +271,33 @@ def _layout(
     # design's variants are chosen within each view (the plain design name keeps the colour)
     others = style.series_colours(n for n in all_names.values() if style.design_of(n) is None)
     all_colours: dict[str, str] = {}
+    titles = [key if titled else style.view_title(members) for key, members in views.items()]
+    axis = AXIS_NAMES[kind]
+    draft = [style.ViewLayout(t, axis, tuple(m), (0.0, 1.0), (0.0, 1.0), None)
+             for t, m in zip(titles, views.values(), strict=True)]
+    tabs = style.arrange(draft)
+    stacked = [len(draft)] * len(draft)  # how many views share the viewer's height with each
+    for _, ix in tabs or ():
+        for k in ix:
+            stacked[k] = len(ix)
     out = []
-    for key, members in views.items():
+    for k, (title, members) in enumerate(zip(titles, views.values(), strict=True)):
         vcols = style.series_colours(all_names[m] for m in members)
         for m in members:
             n = all_names[m]
             all_colours.setdefault(m, (colours or {}).get(m) or others.get(n) or vcols[n])
-        title = key if titled else style.view_title(members)
         x_lo = min(float(by_path[m].index[0]) for m in members)
         x_hi = max(float(by_path[m].index[-1]) for m in members)
         curves = [(by_path[m].index.astype(float), by_path[m].values) for m in members]
         shown = not (len(members) == 1 and _title_names(title, all_names[members[0]]))
         unit = style.quantity_label(members[0].rsplit("/", 1)[-1])[1]
+        box = style.legend_box([all_names[m] for m in members], stacked[k])
         corner, y_range = style.place_legend(
-            curves, (x_lo, x_hi), len(members) if shown else 0, min_span=style.min_span(unit)
+            curves, (x_lo, x_hi), len(members) if shown else 0, min_span=style.min_span(unit), box=box
         )
-        out.append(
-            style.ViewLayout(title, AXIS_NAMES[kind], tuple(members), (x_lo, x_hi), y_range,
-                             corner if shown else None)
-        )
-    views_t = tuple(out)
-    return style.RecordingLayout(timeline, views_t, style.arrange(views_t), all_names, all_colours)
+        legend = corner if shown else None
+        out.append(style.ViewLayout(title, axis, tuple(members), (x_lo, x_hi), y_range, legend))
+    return style.RecordingLayout(timeline, tuple(out), tabs, all_names, all_colours)
 
 
 def _blueprint(layout: style.RecordingLayout, kind: str):

@@ -57,6 +57,7 @@ __all__ = [
     "view_title",
     "legend_names",
     "place_legend",
+    "legend_box",
     "min_span",
     "ViewLayout",
     "RecordingLayout",
@@ -330,14 +331,44 @@ def _padded(lo: float, hi: float, least: float = 0.0) -> tuple[float, float]:
     return lo - 0.05 * span, hi + 0.05 * span
 
 
+#: The viewer as the book embeds it [px]: iframe width and height (``:height:`` is 560 to 640),
+#: the viewer's top bar and collapsed time panel, a view's title bar and x-axis labels, the
+#: width of its y-axis labels; a legend entry's height, the legend's padding, a character.
+VIEWER_PX = {"width": 780, "height": 580, "chrome": 74, "view_chrome": 46, "y_labels": 60,
+             "entry": 23, "padding": 14, "char": 7.2, "swatch": 40}
+
+
+def legend_box(names: Sequence[str], stacked: int) -> tuple[float, float]:
+    """The legend's width and height as shares of a plot among ``stacked`` views in one column.
+
+    The Rerun legend has a fixed size in pixels (:data:`VIEWER_PX`), so in a short view it
+    covers a larger share of the plot.
+
+    Examples
+    --------
+    >>> w, h = legend_box(["none", "conventional", "proposed"], 3)
+    >>> round(w, 2), round(h, 2)
+    (0.18, 0.68)
+    """
+    px = VIEWER_PX
+    plot_h = max(40.0, (px["height"] - px["chrome"]) / max(1, stacked) - px["view_chrome"])
+    plot_w = px["width"] - px["y_labels"]
+    longest = max((len(n) for n in names), default=0)
+    w = (px["swatch"] + px["char"] * longest) / plot_w
+    h = (px["padding"] + px["entry"] * len(names)) / plot_h
+    return min(0.95, w), min(0.95, h)
+
+
 def place_legend(
     curves: Sequence[tuple[np.ndarray, np.ndarray]],
     x_range: tuple[float, float],
     n_entries: int,
     *,
     min_span: float = 0.0,
+    box: tuple[float, float] | None = None,
+    max_growth: float = 1.0,
 ) -> tuple[str, tuple[float, float]]:
-    """The legend corner that needs the least extra y range, and the y range that keeps it off the data.
+    """The legend corner and the y range that keep the legend off the data.
 
     Parameters
     ----------
@@ -346,18 +377,24 @@ def place_legend(
     x_range : (lo, hi)
         Horizontal range of the view.
     n_entries : int
-        Legend entries (its height is taken as ``0.06 + 0.075 n`` of the plot, at most 0.55,
-        its width as 0.42 of the plot); 0: no legend, only the y range.
+        Legend entries; 0: no legend, only the y range.
     min_span : float, default 0
         Smallest span of the y range (see :func:`min_span`), centred on the data.
+    box : (width, height), optional
+        The legend's size as shares of the plot (:func:`legend_box`); by default
+        ``(0.42, min(0.55, 0.06 + 0.075 n))``.
+    max_growth : float, default 1
+        The y range grows by at most this share of the data's range to make room for the
+        legend; when that is not enough, the corner whose box covers the fewest data is taken.
 
     Returns
     -------
     corner : str
-        One of :data:`LEGEND_CORNERS`.
+        One of :data:`LEGEND_CORNERS`: the one whose box covers the fewest data, then the one
+        that needs the least extra range (then the order of :data:`LEGEND_CORNERS`).
     y_range : (lo, hi)
-        The data range with a 5 % margin, extended on the legend's side where the data would
-        reach into the legend's box.
+        The data range with a 5 % margin, extended on the legend's side as far as the data
+        would otherwise reach into the legend's box.
     """
     xs, ys = [], []
     for x, y in curves:
@@ -373,8 +410,9 @@ def place_legend(
     lo, hi = _padded(float(y_all.min()), float(y_all.max()), min_span)
     if n_entries <= 0:
         return LEGEND_CORNERS[0], (lo, hi)
-    h = min(0.55, 0.06 + 0.075 * n_entries)
-    w = 0.42
+    w, h = box if box is not None else (0.42, min(0.55, 0.06 + 0.075 * n_entries))
+    h = min(h, 0.95)
+    span = hi - lo
     x0, x1 = x_range
     span_x = (x1 - x0) or 1.0
     best = None
@@ -383,13 +421,15 @@ def place_legend(
         yb = y_all[band]
         if corner.endswith("Top"):
             need = lo + (float(yb.max()) - lo) / (1.0 - h) if yb.size else hi
-            new = (lo, max(hi, need))
+            new = (lo, min(max(hi, need), hi + max_growth * span))
+            inside = band & (y_all > new[1] - h * (new[1] - new[0]))
         else:
             need = hi - (hi - float(yb.min())) / (1.0 - h) if yb.size else lo
-            new = (min(lo, need), hi)
-        cost = (new[1] - new[0]) - (hi - lo)
-        if best is None or cost < best[0] - 1e-12 * (hi - lo):
-            best = (cost, corner, new)
+            new = (max(min(lo, need), lo - max_growth * span), hi)
+            inside = band & (y_all < new[0] + h * (new[1] - new[0]))
+        key = (round(float(inside.mean()), 4), round(((new[1] - new[0]) - span) / span, 9))
+        if best is None or key < best[0]:
+            best = (key, corner, new)
     return best[1], best[2]
 
 

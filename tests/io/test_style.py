@@ -130,7 +130,7 @@ def test_the_legend_box_holds_no_data(seed, n, shape):
     u = (x - 1000.0) / 4000.0
     base = {"rising": 40 * u, "falling": -60 * u, "hump": -30 * (2 * u - 1) ** 2, "noise": 0 * u}[shape]
     curves = [(x, base + rng.normal(0, 3, x.size) + 5 * k) for k in range(n)]
-    corner, (lo, hi) = S.place_legend(curves, (x[0], x[-1]), n)
+    corner, (lo, hi) = S.place_legend(curves, (x[0], x[-1]), n, max_growth=np.inf)
     assert corner in S.LEGEND_CORNERS
     ys = np.concatenate([c[1] for c in curves])
     assert lo < ys.min() and hi > ys.max()
@@ -173,3 +173,21 @@ def test_arrange_one_column_or_tabs_by_group():
     tabs = S.arrange(_views(["plant/x/m", "plant/x/p", "open_loop/y/m", "open_loop/y/p", "sens/z/m"]))
     assert tabs == (("plant", (0, 1)), ("open loop", (2, 3)), ("sens/z/m", (4,)))
     assert S.arrange(_views([f"g/{k}/m" for k in range(4)])) == tuple((f"g/{k}/m", (k,)) for k in range(4))
+
+
+def test_a_big_legend_grows_the_range_at_most_by_max_growth_and_takes_the_emptiest_corner():
+    x = np.linspace(0.0, 1.0, 400)
+    # data fill the whole height on the left, only the lower half on the right
+    curves = [(x, np.where(x < 0.5, np.sin(60 * x), -0.5 + 0.5 * np.sin(60 * x)))]
+    corner, (lo, hi) = S.place_legend(curves, (0.0, 1.0), 8, box=(0.3, 0.9), max_growth=0.5)
+    span = 2.0 * 1.1
+    assert corner == "RightTop"
+    assert hi - lo <= 1.5 * span + 1e-9
+
+
+def test_legend_box_is_fixed_in_pixels():
+    w1, h1 = S.legend_box(["a", "b"], 1)
+    w3, h3 = S.legend_box(["a", "b"], 3)
+    assert w1 == w3 and h3 > 3 * h1, "three stacked views: each plot is less than a third as high"
+    assert S.legend_box(["a" * 30], 1)[0] > S.legend_box(["a"], 1)[0]
+    assert max(S.legend_box([f"s{k}" for k in range(40)], 3)) <= 0.95
