@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InvalidParameterError, OptionalDependencyError
+from .style import DESIGN_COLOURS, design_of
 
 try:
     from matplotlib import colors as mcolors
@@ -37,8 +38,6 @@ __all__ = [
     "compensator_stability_figure",
 ]
 
-#: Fixed colours of the study's designs (no DO, conventional DO, proposed DO).
-DESIGN_COLOURS = {"none": "#4d4d4d", "conventional": "#1f77b4", "proposed": "#d62728"}
 
 #: Metric column -> (colour-bar label (mathtext), colour map; ``viridis``: bright = better).
 MAP_METRICS = {
@@ -65,11 +64,9 @@ def _require_mpl() -> None:
 
 
 def design_colour(name: str) -> str:
-    """The colour of a design: its entry of :data:`DESIGN_COLOURS`, by prefix (``"proposed (total)"``)."""
-    for key, c in DESIGN_COLOURS.items():
-        if name == key or name.startswith(key):
-            return c
-    return "black"
+    """The colour of a design (:data:`dostudy.io.style.DESIGN_COLOURS`, read by :func:`~.style.design_of`)."""
+    d = design_of(name)
+    return DESIGN_COLOURS[d] if d is not None else "black"
 
 
 def _edges(x: np.ndarray, log: bool) -> np.ndarray:
