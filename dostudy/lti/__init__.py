@@ -6,12 +6,24 @@ One home per concept, in [rad/s] (the unit of the formulas):
 * :mod:`.realize` -- well-scaled realizations (cascade, companion, row) and balancing;
 * :mod:`.freqresp` -- the one frequency-response evaluator and the continuous phase;
 * :mod:`.margins` -- the one margin engine (crossovers, gain/phase and modulus margins);
-* :mod:`.hinfnorm` -- the H-infinity norm (Hamiltonian level sets) and stability tests.
+* :mod:`.hinfnorm` -- the H-infinity norm (Hamiltonian level sets) and stability tests;
+* :mod:`.discrete` -- the discrete-time H-infinity norm (bilinear map, unit-circle pencil) and
+  stability in the unit circle (``hinf_norm`` dispatches there for ``dt > 0``).
 
 This layer imports nothing of dostudy but :mod:`dostudy.errors` and :mod:`dostudy.validation`.
 """
 
 from .convert import as_siso_tf, as_ss, relative_degree, ss_matrices, tf_coefficients
+from .discrete import (
+    DiscreteHinfNormResult,
+    cayley_to_continuous,
+    hinf_norm_discrete,
+    hinf_norm_discrete_details,
+    is_schur,
+    sample_time,
+    sigma_max_unit_circle,
+    spectral_radius,
+)
 from .freqresp import FrequencyEvaluator, freqresp, phase_deg
 from .hinfnorm import HinfNormResult, hinf_norm, hinf_norm_details, is_hurwitz, sigma_max, spectral_abscissa
 from .margins import LoopMargins, OpenLoop, closed_loop_poles, loop_margins, nyquist_curve
@@ -41,6 +53,14 @@ __all__ = [
     "is_hurwitz",
     "sigma_max",
     "spectral_abscissa",
+    "DiscreteHinfNormResult",
+    "cayley_to_continuous",
+    "hinf_norm_discrete",
+    "hinf_norm_discrete_details",
+    "is_schur",
+    "sample_time",
+    "sigma_max_unit_circle",
+    "spectral_radius",
     "LoopMargins",
     "OpenLoop",
     "closed_loop_poles",

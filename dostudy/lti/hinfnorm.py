@@ -17,6 +17,10 @@ bound until ``H((1 + 2 rtol) gamma_lb)`` has no imaginary eigenvalue left.
 
 This module does not use ``control.norm`` (see FIELD-NOTES: it was found wrong on a
 2x2 closed loop of this study).
+
+Discrete-time systems (``sys.dt > 0`` or ``dt=True``) are dispatched to
+:mod:`dostudy.lti.discrete` (bilinear map to this routine, certified by a unit-circle
+symplectic-pencil level set); the continuous-time path is unchanged by that dispatch.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import control
 import numpy as np
 import scipy.optimize
 
@@ -127,7 +132,12 @@ def hinf_norm(
     max_iter: int = 60,
     n_grid: int = 40,
 ):
-    """H-infinity norm of a continuous-time state-space system (MIMO).
+    """H-infinity norm of a continuous-time or discrete-time state-space system (MIMO).
+
+    A discrete-time ``sys`` (``dt > 0``, or ``dt=True`` taken as 1) is handled by
+    :func:`dostudy.lti.discrete.hinf_norm_discrete` (``sup`` over the unit circle; frequency
+    ``theta / dt`` [rad/s], ``inf`` when ``spectral_radius(A) >= 1``).  The rest of this
+    docstring describes the continuous-time routine.
 
     Level-set (Hamiltonian imaginary-eigenvalue) iteration of Boyd-Balakrishnan and
     Bruinsma-Steinbuch, started from a lower bound evaluated at ``w = 0``, ``w = inf``,
@@ -138,7 +148,7 @@ def hinf_norm(
     Parameters
     ----------
     sys : control.StateSpace or control.TransferFunction
-        Continuous-time system, any number of inputs and outputs.
+        Continuous-time system (or discrete-time, see above), any number of inputs and outputs.
     rtol : float
         Relative accuracy: the result ``g`` satisfies ``g <= ||G||_inf <= (1 + 2 rtol) g``.
     return_frequency : bool
@@ -168,7 +178,7 @@ def hinf_norm(
     Raises
     ------
     ModelError
-        ``sys`` is not a continuous-time LTI system.
+        ``sys`` is not an LTI system.
     InvalidParameterError
         NaN/inf in the system or invalid tolerances.
 
@@ -192,7 +202,16 @@ def hinf_norm(
 def hinf_norm_details(
     sys, *, rtol: float = 1e-6, imag_tol: float = 1e-5, max_iter: int = 60, n_grid: int = 40
 ) -> HinfNormResult:
-    """As :func:`hinf_norm`, returning a :class:`HinfNormResult` (norm, frequency, iterations)."""
+    """As :func:`hinf_norm`, returning a :class:`HinfNormResult` (norm, frequency, iterations).
+
+    For a discrete-time ``sys`` the result is a
+    :class:`~dostudy.lti.discrete.DiscreteHinfNormResult` (also ``theta`` [rad/sample], ``dt``,
+    ``route``), from :func:`~dostudy.lti.discrete.hinf_norm_discrete_details`.
+    """
+    if _is_discrete(sys):
+        from .discrete import hinf_norm_discrete_details
+
+        return hinf_norm_discrete_details(sys, rtol=rtol, imag_tol=imag_tol, max_iter=max_iter, n_grid=n_grid)
     if not (0.0 < rtol < 0.1):
         raise InvalidParameterError(f"rtol must be in (0, 0.1), got {rtol!r}")
     if not (0.0 < imag_tol < 1e-2):
@@ -259,6 +278,14 @@ def hinf_norm_details(
         g_lb, w_pk = float(vals[k]), float(pts[k])
     g_lb, w_pk = _polish_peak(As, Bs, Cs, D, g_lb, w_pk)
     return HinfNormResult(g_lb, w_pk * w0 if math.isfinite(w_pk) else math.inf, it)
+
+
+def _is_discrete(sys) -> bool:
+    """A python-control LTI system with ``dt > 0`` or ``dt=True`` (``0``/``None``: continuous)."""
+    if not isinstance(sys, control.LTI):
+        return False
+    dt = sys.dt
+    return dt is True or (dt is not None and dt is not False and dt != 0)
 
 
 def _polish_peak(A, B, C, D, g_lb: float, w_pk: float) -> tuple[float, float]:
