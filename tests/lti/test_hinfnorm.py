@@ -72,8 +72,8 @@ def test_unstable_returns_inf():
 def test_bad_input():
     with pytest.raises(InvalidParameterError, match="NaN"):
         hinf_norm(control.ss([[-1.0]], [[np.nan]], [[1.0]], [[0.0]]))
-    with pytest.raises(ModelError, match="continuous-time"):
-        hinf_norm(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.1))
+    # a discrete-time system is no longer an error: it goes to the discrete routine (1/(1-0.5))
+    assert math.isclose(hinf_norm(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.1)), 2.0, rel_tol=1e-9)
     with pytest.raises(ModelError):
         hinf_norm(np.eye(2))
     with pytest.raises(InvalidParameterError):

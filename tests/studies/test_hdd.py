@@ -141,8 +141,13 @@ def test_proposed_do_is_one_type_with_both_wirings(study):
 def test_study_numbers_come_from_the_config(study):
     assert study.interpretation == hdd.Interpretation()
     assert abs(study.outer.crossover_hz - CONFIG.outer_crossover_hz) <= 0.01 * CONFIG.outer_crossover_hz
-    assert study.baseline_bandwidth_hz == CONFIG.w1_cutoff_hz
-    assert study.conventional.design_value("bandwidth_hz") == CONFIG.w1_cutoff_hz
+    # the default baseline is at equal total-loop r1 with the proposed DO (rule "equal_r1")
+    assert study.interpretation.baseline_rule == "equal_r1"
+    assert study.conventional.design_value("bandwidth_hz") == study.baseline_bandwidth_hz
+    lm = hdd.loop_metrics(study).set_index("loop")
+    assert_allclose(lm.loc["total_conventional", "r1"], lm.loc["total_proposed", "r1"], rtol=1e-6)
+    w1 = hdd.build_study(baseline_rule="w1_cutoff")
+    assert w1.baseline_bandwidth_hz == CONFIG.w1_cutoff_hz
     (tau, zeta), = study.compensator.spec.complex_poles
     lo, hi = CONFIG.tau_bounds
     assert lo <= tau <= hi and CONFIG.zeta_bounds[0] <= zeta <= CONFIG.zeta_bounds[1]
@@ -224,10 +229,13 @@ def _steady_state(sys, t):
 def test_fig9_rms_matches_the_analytic_steady_state(study, hold, within):
     # Figure 9's u_Pin RMS over t >= 50 ms within 0.1 % of the exact steady state; the
     # zero-order hold misses it by 1-2 % (the feedthrough d -> u_Pin is not delayed, the
-    # dynamic path is).  y has no feedthrough: both holds agree, and its 0.2 % distance from
-    # the steady state is the transient of the conventional loop's slow pole (-49 rad/s),
-    # not the hold.
+    # dynamic path is).  y has no feedthrough, so both holds must reach its steady state; the
+    # equal-r1 conventional loop has a slow pole (about -12 rad/s) whose transient is still
+    # 0.4 % of y's RMS at 50-100 ms, so y is checked on a 0.5 s run, after 0.45 s.
     tr = hdd.fig9_time_responses(study, hold=hold)
+    long = hdd.fig9_time_responses(study, hold=hold, duration_s=0.5)
+    t_long = long["t_s"].to_numpy()
+    settled = t_long >= 0.45
     t = tr["t_s"].to_numpy()
     keep = t >= 0.05
     for name, cl in study.loops.items():
@@ -238,9 +246,10 @@ def test_fig9_rms_matches_the_analytic_steady_state(study, hold, within):
             assert err <= 1e-3, (hold, name, err)
         else:
             assert err > 5e-3, (hold, name, err)
-        y_sim = np.sqrt(np.mean(tr[f"y_{name}"].to_numpy()[keep] ** 2))
-        y_ref = np.sqrt(np.mean(_steady_state(cl.transfer("y"), t)[keep] ** 2))
-        assert abs(y_sim / y_ref - 1) <= 3e-3, (hold, name)
+        assert cl.spectral_abscissa * 0.45 < -5.0, name  # the slowest mode has decayed by e^-5
+        y_sim = np.sqrt(np.mean(long[f"y_{name}"].to_numpy()[settled] ** 2))
+        y_ref = np.sqrt(np.mean(_steady_state(cl.transfer("y"), t_long)[settled] ** 2))
+        assert abs(y_sim / y_ref - 1) <= 1e-3, (hold, name)
 
 
 def test_fig9_hold_does_not_change_y(study):
