@@ -22,6 +22,14 @@ Singular plants (the HDD problem) are regularized for the Riccati methods with
 forked child with a timeout, its time measured inside the child (fork excluded); the Riccati
 methods are guarded by :mod:`dostudy.synthesis.riccati` itself (their time includes its fork).
 Failures (exceptions, timeouts, ``None`` results, unstable loops) are recorded as rows.
+
+The entry point :func:`dostudy.synthesis.hinfsyn` (issue 9, item 1) has its own section
+(:func:`run_entry_point_benchmark`, also run by the full benchmark; ``--entry-point`` runs it
+alone): ``method="auto"``, ``"riccati"`` and ``"lmi"`` on the HDD problem (eq. 12, singular) and
+its noise-aware version (``Wn = sensor_noise_weight(1e-2, 2e4, 100)``, regular), one untimed
+warm-up call and then the median of ``--entry-repeats`` (default 7) calls, each timed in this
+process around the whole call (its forked children included). It writes
+``data/benchmarks/synthesis_entry.csv`` and ``synthesis_entry.md``.
 """
 
 from __future__ import annotations
@@ -45,12 +53,18 @@ import numpy as np
 from dostudy.errors import InvalidParameterError
 from dostudy.lti.hinfnorm import hinf_norm, is_hurwitz
 
-__all__ = ["Case", "hdd_case", "random_case", "run_benchmark", "main", "METHODS", "RICCATI_EPS"]
+__all__ = ["Case", "hdd_case", "hdd_noise_case", "random_case", "run_benchmark", "run_entry_point_benchmark",
+           "main", "METHODS", "ENTRY_METHODS", "RICCATI_EPS"]
 
 #: Regularization of singular plants for the Riccati methods (the HDD sweep is monotone to 1e-6).
 RICCATI_EPS = 1e-5
 METHODS = ("lmi", "lmi_optimal", "dkpy_lmi", "dkpy_bisection", "riccati_hinfsyn", "riccati_verified")
 OUT_DIR = Path(__file__).resolve().parent.parent / "data" / "benchmarks"
+#: The methods of :func:`dostudy.synthesis.hinfsyn` benchmarked by :func:`run_entry_point_benchmark`.
+ENTRY_METHODS = ("auto", "riccati", "lmi")
+#: Issue 9 targets of the HDD problem: ``method="auto"`` median time [s] and the best known gamma.
+ENTRY_TARGET_TIME = 0.050
+BEST_KNOWN_HDD = 3.0858
 
 
 @dataclass(frozen=True)
@@ -73,6 +87,19 @@ def hdd_case() -> Case:
     W1, W2 = table2_weights()
     G = generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2)
     return Case("hdd", G.sys, G.ny, G.nu, "eq. (12), P = fictitious_plant(P_id, P_n), Table 2 weights")
+
+
+def hdd_noise_case() -> Case:
+    """The noise-aware HDD problem: eq. (12) with the sensor-noise weight ``Wn`` (a regular problem)."""
+    from dostudy.models import hdd_models, table2_weights
+    from dostudy.models.weights import sensor_noise_weight
+    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+
+    m = hdd_models()
+    W1, W2 = table2_weights()
+    G = generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2, Wn=sensor_noise_weight(1e-2, 2e4, 100))
+    return Case("hdd_noise", G.sys, G.ny, G.nu,
+                "eq. (12) + sensor noise Wn = sensor_noise_weight(1e-2, 2e4, 100): D21 = [0, 1] (regular)")
 
 
 def _random_stable_mimo(rng: np.random.Generator, n: int, m: int) -> control.StateSpace:
@@ -303,6 +330,181 @@ def _checks(rows: list[dict], reference: float | None, big: int) -> list[dict]:
     return out
 
 
+# --------------------------------------------------------------------------------------
+# the entry point hinfsyn(method=...) (issue 9, item 1)
+# --------------------------------------------------------------------------------------
+def _entry_reference(case: Case, log) -> tuple[float, str]:
+    """Best known verified gamma of ``case``: the Riccati eps sweep (singular) or a fine bisection."""
+    from dostudy.synthesis.riccati import riccati_hinfsyn, riccati_reference
+
+    D = np.asarray(case.P.D, dtype=float)
+    nw, nz = case.P.ninputs - case.ncon, case.P.noutputs - case.nmeas
+    singular = (np.linalg.matrix_rank(D[nz:, :nw]) < case.nmeas
+                or np.linalg.matrix_rank(D[:nz, nw:]) < case.ncon)
+    try:
+        if singular:
+            ref = riccati_reference(case.P, case.nmeas, case.ncon)
+            g, _ = _verify(case, _mats(ref.K))
+            return g, f"riccati_reference (eps 1e-2..1e-6 x 4 realizations), best at eps={ref.eps:g}"
+        r = riccati_hinfsyn(case.P, case.nmeas, case.ncon, rtol=1e-8)
+        g, _ = _verify(case, _mats(r.K))
+        return g, "riccati_hinfsyn, verified bisection to rtol 1e-8"
+    except Exception as exc:  # recorded, the benchmark still runs
+        log(f"  reference of {case.name} failed: {type(exc).__name__}: {exc}")
+        return math.nan, f"failed: {type(exc).__name__}"
+
+
+def bench_entry_point(case: Case, repeats: int, timeout: float, log=print) -> list[dict]:
+    """``hinfsyn(P, method=m)`` for each of :data:`ENTRY_METHODS`: a warm-up, then ``repeats`` timed calls."""
+    from dostudy.synthesis import hinfsyn
+    from dostudy.synthesis.lmi import hinfsyn_lmi
+
+    rows = []
+    lmi_direct = math.nan
+    try:
+        lmi_direct = hinfsyn_lmi(case.P, case.nmeas, case.ncon).gamma
+    except Exception as exc:
+        log(f"  hinfsyn_lmi on {case.name} failed: {type(exc).__name__}: {exc}")
+    for method in ENTRY_METHODS:
+        times, r, err = [], None, ""
+        for k in range(repeats + 1):
+            t0 = time.perf_counter()
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    r = hinfsyn(case.P, case.nmeas, case.ncon, method=method, timeout=timeout)
+            except Exception as exc:
+                err = f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}"
+                break
+            if k:  # the first call is the warm-up
+                times.append(time.perf_counter() - t0)
+        row = {"case": case.name, "n_states": case.P.nstates, "method": method, "runs": len(times),
+               "median_time_s": statistics.median(times) if times else math.nan,
+               "min_time_s": min(times) if times else math.nan, "route": "", "epsilon": None,
+               "gamma_reported": math.nan, "gamma_verified": math.nan, "gamma_recheck": math.nan,
+               "resolution": math.nan, "fastest_controller_pole": math.nan, "stable": False,
+               "lmi_direct_gamma": lmi_direct, "skipped": "", "status": "failed" if err else "ok",
+               "note": err}
+        if r is not None and not err:
+            g2, stable = _verify(case, _mats(r.K))  # the benchmark's own check (python-control's lft)
+            row.update(route=r.route, epsilon=r.epsilon, gamma_reported=r.gamma,
+                       gamma_verified=r.verified_gamma, gamma_recheck=g2, stable=stable,
+                       resolution=r.resolution,
+                       fastest_controller_pole=r.fastest_controller_pole,
+                       skipped="; ".join(f"{rt}: {why[:70]}" for rt, why in r.skipped),
+                       route_times="; ".join(f"{rt} {1e3 * t:.1f} ms" for rt, t in r.times))
+        rows.append(row)
+        log(f"  {case.name:10s} hinfsyn {method:8s} route={row['route']:20s} "
+            f"t={1e3 * row['median_time_s']:8.1f} ms  gamma_verified={row['gamma_verified']:.7g}  "
+            f"pole={row['fastest_controller_pole']:.3g} {err[:60]}")
+    return rows
+
+
+def _entry_checks(rows: list[dict]) -> list[dict]:
+    by = {(r["case"], r["method"]): r for r in rows}
+    out = []
+
+    def add(case, name, ok, detail):
+        res = "n.a." if ok is None else ("PASS" if ok else "FAIL")
+        out.append({"case": case, "check": name, "result": res, "detail": detail})
+
+    a = by.get(("hdd", "auto"))
+    if a is not None:
+        add("hdd", f"auto median time <= {1e3 * ENTRY_TARGET_TIME:.0f} ms",
+            a["median_time_s"] <= ENTRY_TARGET_TIME, f"{1e3 * a['median_time_s']:.1f} ms")
+        rel = (a["gamma_verified"] - BEST_KNOWN_HDD) / BEST_KNOWN_HDD
+        add("hdd", f"auto verified gamma within 0.1 % of {BEST_KNOWN_HDD}", a["stable"] and abs(rel) <= 1e-3,
+            f"{a['gamma_verified']:.7g} ({100 * rel:+.4f} %)")
+    n = by.get(("hdd_noise", "auto"))
+    if n is not None:
+        add("hdd_noise", "auto takes the plain Riccati route (regular problem)", n["route"] == "riccati",
+            n["route"] or n["note"])
+    for (case, method), r in by.items():
+        if method == "lmi":
+            d = r["lmi_direct_gamma"]
+            ok = None if not math.isfinite(d) else abs(r["gamma_verified"] - d) <= 1e-9 * d
+            add(case, "lmi reproduces hinfsyn_lmi's gamma", ok, f"{r['gamma_verified']:.10g} vs {d:.10g}")
+        add(case, f"{method}: certified (stable, recheck <= reported gamma (1 + 1e-5))",
+            r["stable"] and r["gamma_recheck"] <= r["gamma_reported"] * (1 + 1e-5),
+            f"recheck {r['gamma_recheck']:.7g}, reported {r['gamma_reported']:.7g}")
+    return out
+
+
+def run_entry_point_benchmark(repeats: int = 7, timeout: float = 180.0, out_dir: Path | None = OUT_DIR,
+                              log=None):
+    """The :func:`~dostudy.synthesis.hinfsyn` rows: ``(rows, checks, info)``, written to ``out_dir``."""
+    if log is None:
+        def log(msg):
+            print(msg, flush=True)
+    t_all = time.perf_counter()
+    rows, refs = [], {}
+    for case in (hdd_case(), hdd_noise_case()):
+        g_ref, how = _entry_reference(case, log)
+        refs[case.name] = (g_ref, how, case.construction)
+        log(f"case {case.name}: {case.P.nstates} states; best known {g_ref:.7g} ({how})")
+        case_rows = bench_entry_point(case, repeats, timeout, log)
+        best = min([g_ref] + [r["gamma_verified"] for r in case_rows if r["stable"]], default=math.nan)
+        for r in case_rows:
+            r["best_gamma"] = best
+            r["gap"] = (r["gamma_verified"] - best) / best if r["stable"] else math.nan
+        rows += case_rows
+    checks = _entry_checks(rows)
+    info = machine_info()
+    info["wall_time_s"] = time.perf_counter() - t_all
+    info["load_average"] = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    info["repeats"] = repeats
+    info["references"] = refs
+    if out_dir is not None:
+        _write_entry(rows, checks, info, Path(out_dir))
+    return rows, checks, info
+
+
+_ENTRY_COLS = ("case", "n_states", "method", "route", "runs", "median_time_s", "min_time_s", "gamma_reported",
+               "gamma_verified", "gamma_recheck", "best_gamma", "gap", "fastest_controller_pole", "epsilon",
+               "resolution", "stable", "lmi_direct_gamma", "route_times", "skipped", "status", "note")
+
+
+def _write_entry(rows, checks, info, out_dir: Path) -> None:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with open(out_dir / "synthesis_entry.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(_ENTRY_COLS)
+        for r in rows:
+            w.writerow([_fmt(r.get(k)) for k in _ENTRY_COLS])
+    lines = ["# Synthesis benchmark: the entry point `hinfsyn(method=...)`", "",
+             "Written by `python benchmarks/synthesis_bench.py --entry-point` (also part of the full run). "
+             f"One untimed warm-up call, then the median of {info['repeats']} calls, each timed around "
+             "the whole call in the benchmark process (the forked solver children included). `verified "
+             "gamma` is `hinfsyn`'s certificate (closed loop of the original plant rebuilt, `hinf_norm`); "
+             "the CSV's `gamma_recheck` is the benchmark's own (python-control's `lft`). `gap`: relative to "
+             "the best verified gamma of the case (its rows and the best known reference).", "",
+             "## Machine", ""]
+    for k in ("python", "platform", "cpu_count", "OPENBLAS_NUM_THREADS", "numpy", "scipy", "control",
+              "slycot", "cvxpy", "clarabel"):
+        lines.append(f"- {k}: {info[k]}")
+    lines += [f"- whole run: {info['wall_time_s']:.1f} s",
+              f"- load average (1, 5, 15 min) at the end of the run: {info['load_average']}", "",
+              "## Cases and best known gamma", ""]
+    for name, (g, how, construction) in info["references"].items():
+        lines.append(f"- `{name}`: {construction}; best known {_fmt(g)} ({how})")
+    lines += ["", "## Results", "",
+              "| case | method | route | median time [ms] | verified gamma | gap to best "
+              "| fastest controller pole [rad/s] | eps | resolution |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        gap = "nan" if not math.isfinite(r.get("gap", math.nan)) else f"{100 * r['gap']:+.4f} %"
+        lines.append(f"| {r['case']} | {r['method']} | {r['route'] or r['status']} "
+                     f"| {1e3 * r['median_time_s']:.1f} | {_fmt(r['gamma_verified'])} | {gap} "
+                     f"| {r['fastest_controller_pole']:.3g} "
+                     f"| {_fmt(r['epsilon'])} | {r['resolution']:.1g} |")
+    lines += ["", "Routes skipped (the `skipped` record of each result):", ""]
+    for r in rows:
+        lines.append(f"- {r['case']} / {r['method']}: {r['skipped'] or r['note']}")
+    lines += ["", "## Target checks", "", "| case | check | result | detail |", "|---|---|---|---|"]
+    lines += [f"| {c['case']} | {c['check']} | {c['result']} | {c['detail']} |" for c in checks]
+    (out_dir / "synthesis_entry.md").write_text("\n".join(lines) + "\n")
+
+
 def machine_info() -> dict:
     """Platform, CPU count, BLAS threads and package versions."""
     import importlib.metadata as md
@@ -346,6 +548,7 @@ def run_benchmark(sizes=(6, 12, 24, 48), repeats: int = 3, big_repeats: int = 1,
     info["constructions"] = {c.name: c.construction for c in cases}
     if out_dir is not None:
         _write(rows, checks, info, Path(out_dir))
+    run_entry_point_benchmark(timeout=timeout, out_dir=out_dir, log=log)
     return rows, checks, info
 
 
@@ -411,6 +614,10 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=180.0, help="time limit of one method call [s]")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=str(OUT_DIR), help="output directory")
+    ap.add_argument("--entry-point", action="store_true",
+                    help="only the hinfsyn(method=...) rows (HDD and noise-aware HDD)")
+    ap.add_argument("--entry-repeats", type=int, default=7,
+                    help="timed calls per hinfsyn method (after a warm-up)")
     a = ap.parse_args(argv)
     if a.repeats < 1 or a.big_repeats < 1 or a.timeout <= 0:
         ap.error("--repeats, --big-repeats must be >= 1 and --timeout > 0")
@@ -418,6 +625,16 @@ def main(argv=None) -> int:
         sizes = tuple(int(x) for x in a.sizes.split(",") if x.strip())
     except ValueError:
         ap.error(f"--sizes must be comma-separated integers, got {a.sizes!r}")
+    if a.entry_point:
+        if a.entry_repeats < 5:
+            ap.error("--entry-repeats must be >= 5 (medians over at least 5 runs)")
+        _rows, checks, info = run_entry_point_benchmark(repeats=a.entry_repeats, timeout=a.timeout,
+                                                        out_dir=None if a.quick else Path(a.out))
+        print("\ncheck results:")
+        for c in checks:
+            print(f"  {c['result']:4s} {c['case']:10s} {c['check']}: {c['detail']}")
+        print(f"whole run {info['wall_time_s']:.1f} s")
+        return 0
     if a.quick:
         sizes, a.repeats, a.big_repeats = (6, 12), 1, 1
     rows, checks, info = run_benchmark(sizes=sizes, repeats=a.repeats, big_repeats=a.big_repeats,

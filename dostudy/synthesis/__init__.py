@@ -6,11 +6,13 @@
 * :mod:`.lmi` -- the verified LMI route (the paper's, eq. 13);
 * :mod:`.riccati` -- the SLICOT Riccati reference (optional, needs slycot);
 * :mod:`.design` -- :func:`design_q`: the certified Q filter and Theorem 1.
+* :mod:`.hinfsyn` -- :func:`hinfsyn`: one certified entry point, ``method`` "auto" / "riccati" / "lmi".
 
 Imports :mod:`dostudy.lti` and :mod:`dostudy.models`.
 """
 
 from .design import QDesign, Theorem1Check, closed_loop_maps, design_q, theorem1_check
+from .hinfsyn import SynthesisResult, hinfsyn
 from .lmi import HinfSynResult, hinfsyn_lmi
 from .loop_shift import WELLPOSED_TOL, shift_controller, shifted_q, unshift_controller
 from .plant import GeneralizedPlant, check_detectable, check_stabilizable, fictitious_plant, generalized_plant
@@ -32,6 +34,8 @@ __all__ = [
     "closed_loop_maps",
     "design_q",
     "theorem1_check",
+    "hinfsyn",
+    "SynthesisResult",
 ]
 
 
