@@ -9,6 +9,7 @@ Draws the tidy frame of :func:`dostudy.studies.hdd.robustness.robustness_map` (c
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 
 import numpy as np
@@ -105,8 +106,8 @@ def robustness_map_figure(
         ``"pes_variance"`` [rad^2], ``"pes_improvement_pct"`` [%].
     designs : sequence of str, optional
         Designs to draw, in order (default: every design of the frame, in frame order).
-    layout : {"row", "column"}
-        Panels side by side or stacked.
+    layout : {"row", "column", "grid"}
+        Panels side by side, stacked, or in rows of at most three.
     title : str, optional
     panel_size : (float, float)
         Width and height of one panel [inch].
@@ -142,8 +143,8 @@ def robustness_map_figure(
         raise InvalidParameterError(
             f"frame has no column {metric!r} (pes_improvement_pct needs a reference design)"
         )
-    if layout not in ("row", "column"):
-        raise InvalidParameterError(f"layout must be 'row' or 'column', got {layout!r}")
+    if layout not in ("row", "column", "grid"):
+        raise InvalidParameterError(f"layout must be 'row', 'column' or 'grid', got {layout!r}")
     present = list(dict.fromkeys(frame["design"]))
     names = present if designs is None else list(designs)
     unknown = [d for d in names if d not in present]
@@ -178,9 +179,16 @@ def robustness_map_figure(
 
     n = len(names)
     w, h = panel_size
-    rows, cols = (1, n) if layout == "row" else (n, 1)
+    if layout == "grid":  # at most three panels a row, so that five designs stay readable
+        cols = min(3, n)
+        rows = -(-n // cols)
+    else:
+        rows, cols = (1, n) if layout == "row" else (n, 1)
     fig = Figure(figsize=(w * cols + 1.2, h * rows + (0.5 if title else 0.2)), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False).ravel())
+    all_axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False).ravel())
+    for ax in all_axes[n:]:
+        fig.delaxes(ax)
+    axes = all_axes[:n]
     fe, ze = _edges(f_c, log=False), _edges(z_c, log=True)
     nom = frame.iloc[0]
     f_nom = float(nom["resonance_hz"] / nom["resonance_scale"])
@@ -222,14 +230,22 @@ def robustness_map_figure(
         ax.set_yscale("log")
         ax.set_xlim(fe[0], fe[-1])
         ax.set_ylim(ze[0], ze[-1])
-        ax.set_title(d, color=design_colour(d))
+        ax.set_title(textwrap.fill(d, 28), color=design_colour(d), fontsize="medium")
         ax.set_xlabel("resonance frequency [Hz]")
         ax.set_ylabel("damping ratio [-]")
         ax.ticklabel_format(axis="x", style="plain", useOffset=False)
         ax.yaxis.set_major_formatter(FormatStrFormatter("%.3g"))
         ax.yaxis.set_minor_formatter(FormatStrFormatter("%.3g"))
-    for ax in axes:
-        ax.label_outer()
+    for k, ax in enumerate(axes):
+        # label the outer panels; with an incomplete last row, the panels above the gap keep
+        # their x labels
+        last_in_column = k + cols >= n
+        if not last_in_column:
+            ax.set_xlabel("")
+            ax.tick_params(labelbottom=False)
+        if k % cols:
+            ax.set_ylabel("")
+            ax.tick_params(labelleft=False)
     cbar = fig.colorbar(mesh, ax=list(axes), label=label, shrink=0.95)
     cbar.ax.tick_params(labelsize="small")
     handles = [
@@ -258,7 +274,7 @@ def robustness_map_figure(
     fig.legend(
         handles=handles,
         loc="outside lower center",
-        ncols=len(handles) if layout == "row" else 1,
+        ncols=len(handles) if layout != "column" else 1,
         fontsize="small",
         frameon=False,
     )
@@ -267,7 +283,8 @@ def robustness_map_figure(
     return fig
 
 
-def tradeoff_figure(table: pd.DataFrame, proposed: dict, *, title: str | None = None) -> Figure:
+def tradeoff_figure(table: pd.DataFrame, proposed: dict, *, title: str | None = None,
+                    pes_range_pct: tuple[float, float] = (-50.0, 80.0)) -> Figure:
     """The conventional DO's robustness against its PES reduction, with the proposed DO as a point.
 
     Parameters
@@ -279,6 +296,10 @@ def tradeoff_figure(table: pd.DataFrame, proposed: dict, *, title: str | None = 
     proposed : dict
         ``{"r1": ..., "gm_db": ..., "pes_change_vs_none_pct": ...}`` of the proposed DO's loop.
     title : str, optional
+    pes_range_pct : (float, float)
+        The x range drawn [%]: near its stability limit a conventional DO amplifies the PES
+        without bound (reductions of -800 %), which would squeeze every useful curve into a
+        corner; the lower limit is widened to include the proposed point if needed.
 
     Returns
     -------
@@ -310,6 +331,9 @@ def tradeoff_figure(table: pd.DataFrame, proposed: dict, *, title: str | None = 
                 linestyle="none", color=DESIGN_COLOURS["proposed"], label="proposed DO")
         ax.set_xlabel("PES variance reduction vs no DO [%]")
         ax.set_ylabel(label)
+        lo = min(pes_range_pct[0], proposed["pes_change_vs_none_pct"] - 5.0)
+        hi = max(pes_range_pct[1], proposed["pes_change_vs_none_pct"] + 5.0)
+        ax.set_xlim(lo, hi)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(loc="lower left", fontsize="small", frameon=True)
     if title:

@@ -147,6 +147,7 @@ def magnitude_figure(
     ylabel: str = "magnitude [dB]",
     title: str | None = None,
     styles: Mapping[str, Mapping] | None = None,
+    xlabel: str = "frequency [Hz]",
 ) -> Figure:
     """Precomputed magnitude curves against frequency [Hz] (log axis).
 
@@ -160,6 +161,9 @@ def magnitude_figure(
         Figure title.
     styles : mapping, optional
         ``{label: matplotlib line kwargs}``, e.g. ``{"|W1⁻¹|": {"linestyle": "--"}}``.
+    xlabel : str, default "frequency [Hz]"
+        X-axis label: the log axis may carry another frequency-like quantity (a compensator
+        corner ``tau/2 pi`` [Hz]).
 
     Returns
     -------
@@ -178,7 +182,7 @@ def magnitude_figure(
         ax.plot(fx, y, label=str(label), **{"color": colours[str(label)], **dict(styles.get(label, {}))})
         lo, hi = min(lo, fx[0]), max(hi, fx[-1])
     _finish_freq_axis(ax, lo, hi)
-    ax.set_xlabel("frequency [Hz]")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.legend(loc="best", fontsize="small")
     if title:

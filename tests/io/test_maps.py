@@ -141,7 +141,7 @@ def test_design_colour_by_prefix():
         (dict(metric="gm_db"), "no column 'gm_db'"),
         (dict(designs=["optimal"]), "not in the frame"),
         (dict(designs=[]), "not in the frame"),
-        (dict(layout="grid"), "layout"),
+        (dict(layout="mosaic"), "layout"),
     ],
 )
 def test_bad_arguments_raise(frame, kwargs, match):
@@ -213,3 +213,13 @@ def test_compensator_stability_figure_counts_the_unstable_grid_points():
         M.compensator_stability_figure({})
     with pytest.raises(InvalidParameterError, match="lacks columns"):
         M.compensator_stability_figure({"bad": lan.drop(columns="stable")})
+
+
+def test_grid_layout_puts_five_designs_in_two_rows():
+    vals = {f"d{k}": np.full((3, 3), 0.5) for k in range(5)}
+    stab = {k: np.ones((3, 3), bool) for k in vals}
+    fig = M.robustness_map_figure(_frame(vals, stab), "r1", layout="grid")
+    panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    assert len(panels) == 5  # the sixth cell of the 2 x 3 grid is removed
+    rows = {round(ax.get_position().y0, 3) for ax in panels}
+    assert len(rows) == 2

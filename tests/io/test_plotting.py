@@ -245,3 +245,14 @@ def test_recording_figure_tabs_become_rows(tmp_path, models):
     assert len(fig.axes) == 4 and rec.layout.tabs is not None
     with pytest.raises(InvalidParameterError, match="layout"):
         P.recording_figure(object())
+
+
+def test_magnitude_figure_xlabel_names_the_quantity():
+    import numpy as np
+
+    from dostudy.io import plotting
+
+    f = np.geomspace(1e3, 1e5, 10)
+    fig = plotting.magnitude_figure({"r1": (f, np.ones_like(f))}, xlabel="compensator τ/2π [Hz]")
+    assert fig.axes[0].get_xlabel() == "compensator τ/2π [Hz]"
+    assert plotting.magnitude_figure({"r1": (f, f)}).axes[0].get_xlabel() == "frequency [Hz]"
