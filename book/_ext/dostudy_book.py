@@ -272,10 +272,20 @@ def _missing_claims(env, lineno, csv_path):
     return [note]
 
 
+def _rst_text(text: str) -> str:
+    """``text`` with the characters reStructuredText would read as markup escaped."""
+    for ch in ("\\", "*", "`", "|", "_"):
+        text = text.replace(ch, "\\" + ch)
+    return text
+
+
 class ClaimsTable(CSVTable):
     """``{claims-table} PATH.csv`` with option ``:kind: claim|check``: the rows of one kind.
 
-    Column ``where`` (a page path and section anchor relative to the book root) becomes a link.
+    For the claims file's own columns the table is compact (seven columns): the row's ``note``
+    is set under its claim in italics and its ``id`` links to ``where`` (a page path and
+    section anchor relative to the book root, the cell that computed the row).  Other CSV
+    files are shown as they are, a ``where`` column becoming a link.
     """
 
     required_arguments = 1
@@ -292,8 +302,11 @@ class ClaimsTable(CSVTable):
         kind = self.options.pop("kind", None)
         if kind is not None:
             rows = [r for r in rows if r.get("kind") == kind]
-        if rows and "kind" in rows[0]:
-            cols = [c for c in _CLAIM_HEADERS if c in rows[0]]
+        compact = bool(rows) and "kind" in rows[0]
+        if compact:
+            # seven columns that fit the page: the note goes under the claim (in italics) and
+            # the id links to the cell that computed the row (the "where" column)
+            cols = [c for c in _CLAIM_HEADERS if c in rows[0] and c not in ("note", "where")]
         else:  # a table without the claims module's columns: shown as it is
             cols = list(rows[0]) if rows else []
         up = "../" * env.docname.count("/")
@@ -312,6 +325,10 @@ class ClaimsTable(CSVTable):
                         if anchor:
                             label += ", " + anchor.replace("-", " ")
                         v = f"`{label} <{up}{v}>`__"
+                    if compact and c == "id" and r.get("where"):
+                        v = f"`{v} <{up}{r['where']}>`__"
+                    if compact and c == "claim" and r.get("note"):
+                        v = f"{_rst_text(v)}\n\n*{_rst_text(r['note'])}*"
                     cells.append(v)
                 w.writerow(cells)
         self.options["file"] = str(out)

@@ -423,3 +423,21 @@ def test_stage_viewer_copies_the_sdk_viewer_offline_clean(tmp_path):
     assert dostudy_book.staged_viewer_problem(tmp_path) is None
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=60, check=True)
     assert "already staged" in again.stdout
+
+
+def test_claims_table_is_compact_note_under_claim_id_linked(tmp_path):
+    # seven columns: the note (with RST-like characters, kept literal) under the claim, the id a link
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "claims.csv").write_text(
+        "id,kind,source,claim,paper_value,reproduced_value,rule,status,note,where\n"
+        'C1,claim,Sec. 4,|W1^-1| at 10 Hz,1 kHz,1.1 kHz,r,reproduced,"the *map* `w_1`",notebooks/05_x.html#sec-a\n'
+    )
+    text = "T\n=\n\n.. claims-table:: data/claims.csv\n   :kind: claim\n"
+    out, warnings = _sphinx_build(tmp_path, {"index.rst": text})
+    assert "WARNING" not in warnings and "ERROR" not in warnings, warnings
+    table = (out / "index.html").read_text().split("<table", 1)[1].split("</table>", 1)[0]
+    assert table.count("<th class") == 7
+    assert "note" not in table.split("</thead>")[0] and "computed in" not in table.split("</thead>")[0]
+    assert '<a class="reference external" href="notebooks/05_x.html#sec-a">C1</a>' in table
+    assert "<em>the *map* `w_1`</em>" in table
+    assert "|W1^-1| at 10 Hz" in table
