@@ -430,7 +430,8 @@ def test_claims_table_is_compact_note_under_claim_id_linked(tmp_path):
     (tmp_path / "data").mkdir()
     (tmp_path / "data" / "claims.csv").write_text(
         "id,kind,source,claim,paper_value,reproduced_value,rule,status,note,where\n"
-        'C1,claim,Sec. 4,|W1^-1| at 10 Hz,1 kHz,1.1 kHz,r,reproduced,"the *map* `w_1`",notebooks/05_x.html#sec-a\n'
+        "C1,claim,Sec. 4,|W1^-1| at 10 Hz,1 kHz,1.1 kHz,r,reproduced,"
+        '"the *map* `w_1`",notebooks/05_x.html#sec-a\n'
     )
     text = "T\n=\n\n.. claims-table:: data/claims.csv\n   :kind: claim\n"
     out, warnings = _sphinx_build(tmp_path, {"index.rst": text})
