@@ -325,8 +325,6 @@ class ClaimsTable(CSVTable):
                         if anchor:
                             label += ", " + anchor.replace("-", " ")
                         v = f"`{label} <{up}{v}>`__"
-                    if compact and c == "id" and r.get("where"):
-                        v = f"`{v} <{up}{r['where']}>`__"
                     if compact and c == "claim" and r.get("note"):
                         v = f"{_rst_text(v)}\n\n*{_rst_text(r['note'])}*"
                     cells.append(v)
@@ -335,7 +333,21 @@ class ClaimsTable(CSVTable):
         self.options["header-rows"] = 1
         self.options.setdefault("class", ["dostudy-claims"])
         self.arguments = []  # csv-table takes the title as argument; the caption is the page
-        return super().run()
+        result = super().run()
+        if compact:
+            # the id becomes a link to the cell that computed the row; built as a docutils
+            # reference (not markup in the CSV) so that it works under MyST and reST alike
+            where = {r["id"]: r.get("where", "") for r in rows}
+            for table in result:
+                for body in table.findall(nodes.tbody):
+                    for row in body.findall(nodes.row):
+                        first = next(iter(row.findall(nodes.entry)), None)
+                        para = next(iter(first.findall(nodes.paragraph)), None) if first else None
+                        rid = para.astext() if para is not None else ""
+                        if where.get(rid):
+                            para.children = []
+                            para += nodes.reference(rid, rid, refuri=f"{up}{where[rid]}")
+        return result
 
 
 class ClaimsSummary(SphinxDirective):

@@ -433,12 +433,21 @@ def test_claims_table_is_compact_note_under_claim_id_linked(tmp_path):
         "C1,claim,Sec. 4,|W1^-1| at 10 Hz,1 kHz,1.1 kHz,r,reproduced,"
         '"the *map* `w_1`",notebooks/05_x.html#sec-a\n'
     )
-    text = "T\n=\n\n.. claims-table:: data/claims.csv\n   :kind: claim\n"
-    out, warnings = _sphinx_build(tmp_path, {"index.rst": text})
-    assert "WARNING" not in warnings and "ERROR" not in warnings, warnings
-    table = (out / "index.html").read_text().split("<table", 1)[1].split("</table>", 1)[0]
-    assert table.count("<th class") == 7
-    assert "note" not in table.split("</thead>")[0] and "computed in" not in table.split("</thead>")[0]
-    assert '<a class="reference external" href="notebooks/05_x.html#sec-a">C1</a>' in table
-    assert "<em>the *map* `w_1`</em>" in table
-    assert "|W1^-1| at 10 Hz" in table
+    # the book's pages are MyST markdown, where reST link markup in a cell would show as code:
+    # both parsers must give the same table
+    rst = "T\n=\n\n.. claims-table:: data/claims.csv\n   :kind: claim\n"
+    md = "# T\n\n```{claims-table} data/claims.csv\n:kind: claim\n```\n"
+    csv_text = (tmp_path / "data" / "claims.csv").read_text()
+    for name, text, conf in (("index.rst", rst, ""), ("index.md", md, "extensions.append('myst_parser')")):
+        src = tmp_path / name.replace(".", "_")
+        (src / "data").mkdir(parents=True)
+        (src / "data" / "claims.csv").write_text(csv_text)
+        out, warnings = _sphinx_build(src, {name: text}, conf)
+        assert "WARNING" not in warnings and "ERROR" not in warnings, (name, warnings)
+        table = (out / "index.html").read_text().split("<table", 1)[1].split("</table>", 1)[0]
+        assert table.count("<th class") == 7, name
+        head = table.split("</thead>")[0]
+        assert "note" not in head and "computed in" not in head, name
+        assert '<a class="reference external" href="notebooks/05_x.html#sec-a">C1</a>' in table, name
+        assert "<em>the *map* `w_1`</em>" in table, name
+        assert "|W1^-1| at 10 Hz" in table and "<code" not in table, name
