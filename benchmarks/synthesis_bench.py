@@ -30,6 +30,15 @@ its noise-aware version (``Wn = sensor_noise_weight(1e-2, 2e4, 100)``, regular),
 warm-up call and then the median of ``--entry-repeats`` (default 7) calls, each timed in this
 process around the whole call (its forked children included). It writes
 ``data/benchmarks/synthesis_entry.csv`` and ``synthesis_entry.md``.
+
+Discrete-time rows (issue 9, item 4): the same HDD problems at 26.4 kHz (the NSS HDD benchmark's
+sample time, 37.88 us) and at 50 kHz (:func:`hdd_discrete`: ``P`` by ZOH, the weights by Tustin
+with the prewarping rule of :func:`tustin_weight`), ``method="auto"`` and ``"riccati"`` (the
+discrete LMI route is not implemented yet); the best known gamma is the optimum of the same
+problem mapped to continuous time by the exact bilinear map (which preserves the H-infinity norm
+and stability) and solved by the continuous verified Riccati bisection (:func:`_cayley_reference`).
+The fastest controller pole is reported as ``|z|`` and as its equivalent continuous frequency
+``|ln z| / dt`` [rad/s].
 """
 
 from __future__ import annotations
@@ -51,10 +60,12 @@ import control
 import numpy as np
 
 from dostudy.errors import InvalidParameterError
+from dostudy.lti.discrete import is_schur
 from dostudy.lti.hinfnorm import hinf_norm, is_hurwitz
 
-__all__ = ["Case", "hdd_case", "hdd_noise_case", "random_case", "run_benchmark", "run_entry_point_benchmark",
-           "main", "METHODS", "ENTRY_METHODS", "RICCATI_EPS"]
+__all__ = ["Case", "hdd_case", "hdd_noise_case", "hdd_discrete", "hdd_discrete_case", "tustin_weight",
+           "random_case", "run_benchmark", "run_entry_point_benchmark", "main", "METHODS", "ENTRY_METHODS",
+           "DISCRETE_ENTRY_METHODS", "DISCRETE_RATES", "RICCATI_EPS"]
 
 #: Regularization of singular plants for the Riccati methods (the HDD sweep is monotone to 1e-6).
 RICCATI_EPS = 1e-5
@@ -65,6 +76,15 @@ ENTRY_METHODS = ("auto", "riccati", "lmi")
 #: Issue 9 targets of the HDD problem: ``method="auto"`` median time [s] and the best known gamma.
 ENTRY_TARGET_TIME = 0.050
 BEST_KNOWN_HDD = 3.0858
+#: The methods of the discrete rows (``"lmi"`` raises: the discrete LMI route is not implemented yet).
+DISCRETE_ENTRY_METHODS = ("auto", "riccati")
+#: The discrete rows: (label, sample time [s]); 37.88 us is the NSS HDD benchmark's (26.4 kHz).
+DISCRETE_RATES = (("26k4", 37.88e-6), ("50k", 20e-6))
+#: Issue 9 target of the discrete HDD problem at 26.4 kHz: ``method="auto"`` median time [s].
+DISCRETE_TARGET_TIME = 0.5
+#: The frequencies [Hz] the weights are prewarped at (:func:`tustin_weight`): Table 2's omega_B*
+#: (W1: 1 kHz, W2: 7 kHz) and the corner of the sensor-noise weight (20 kHz).
+PREWARP_HZ = {"W1": 1.0e3, "W2": 7.0e3, "Wn": 2.0e4}
 
 
 @dataclass(frozen=True)
@@ -100,6 +120,51 @@ def hdd_noise_case() -> Case:
     G = generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2, Wn=sensor_noise_weight(1e-2, 2e4, 100))
     return Case("hdd_noise", G.sys, G.ny, G.nu,
                 "eq. (12) + sensor noise Wn = sensor_noise_weight(1e-2, 2e4, 100): D21 = [0, 1] (regular)")
+
+
+def tustin_weight(W, dt: float, f_char_hz: float) -> control.TransferFunction:
+    """Tustin (bilinear) discretization of a weight, prewarped at its characteristic frequency.
+
+    Rule: prewarp at ``f_char_hz`` (a weight's Table 2 bandwidth omega_B*, or the corner of the
+    sensor-noise weight, :data:`PREWARP_HZ`) when it lies below the Nyquist frequency
+    ``1 / (2 dt)``: the discrete weight then equals the continuous one exactly there. A frequency at
+    or above Nyquist cannot be matched: plain Tustin (no prewarping), which maps ``s = inf`` to
+    ``z = -1`` and so keeps the weight's high-frequency value at Nyquist.
+    """
+    if f_char_hz < 0.5 / dt:
+        return control.sample_system(W, dt, method="tustin", prewarp_frequency=2 * math.pi * f_char_hz)
+    return control.sample_system(W, dt, method="tustin")
+
+
+def hdd_discrete(dt: float, noise: bool = False):
+    """The discrete HDD problem at sample time ``dt`` [s]: ``(G, Pd, W1d, W2d, Wnd)``.
+
+    ``Pd``: ZOH of ``P = fictitious_plant(P_id, P_n)`` (strictly proper: ``D_p = 0``, so ``D21 = 0``
+    without the noise weight, a singular problem); ``W1d``, ``W2d`` (and with ``noise`` the weight
+    ``sensor_noise_weight(1e-2, 2e4, 100)``, ``Wnd``; else ``None``) by :func:`tustin_weight`;
+    ``G = generalized_plant(Pd, W1d, W2d, Wn=Wnd)`` (eq. 12 in discrete time).
+    """
+    from dostudy.models import hdd_models, table2_weights
+    from dostudy.models.weights import sensor_noise_weight
+    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+
+    m = hdd_models()
+    W1, W2 = table2_weights()
+    Pd = control.sample_system(fictitious_plant(m.P_id, m.P_n), dt, method="zoh")
+    W1d, W2d = tustin_weight(W1, dt, PREWARP_HZ["W1"]), tustin_weight(W2, dt, PREWARP_HZ["W2"])
+    Wnd = tustin_weight(sensor_noise_weight(1e-2, 2e4, 100), dt, PREWARP_HZ["Wn"]) if noise else None
+    return generalized_plant(Pd, W1d, W2d, Wn=Wnd), Pd, W1d, W2d, Wnd
+
+
+def hdd_discrete_case(label: str, dt: float, noise: bool = False) -> Case:
+    """:func:`hdd_discrete` as a benchmark case named ``hdd_d<label>`` (``hdd_noise_d<label>``)."""
+    G = hdd_discrete(dt, noise)[0]
+    name = f"hdd{'_noise' if noise else ''}_d{label}"
+    prewarp = ", ".join(f"{k} at {v / 1e3:g} kHz" if v < 0.5 / dt else f"{k} not prewarped (above Nyquist)"
+                        for k, v in PREWARP_HZ.items() if noise or k != "Wn")
+    return Case(name, G.sys, G.ny, G.nu,
+                f"discrete eq. (12) at dt = {dt * 1e6:g} us ({1e-3 / dt:.1f} kHz): ZOH P, Tustin weights "
+                f"({prewarp})" + ("; + sensor noise Wn (regular)" if noise else "; D21 = 0 (singular)"))
 
 
 def _random_stable_mimo(rng: np.random.Generator, n: int, m: int) -> control.StateSpace:
@@ -232,6 +297,11 @@ def _guarded(method: str, case: Case, timeout: float):
 
 
 def _verify(case: Case, Kmats) -> tuple[float, bool]:
+    if case.P.dt not in (0, None):  # discrete: K on the plant's dt, stability in the unit circle
+        CL = case.P.lft(control.ss(*Kmats, case.P.dt))
+        if not is_schur(np.asarray(CL.A, dtype=float)):
+            return math.inf, False
+        return float(hinf_norm(CL)), True
     K = control.ss(*Kmats)
     CL = case.P.lft(K)
     if not is_hurwitz(np.asarray(CL.A, dtype=float)):
@@ -333,9 +403,36 @@ def _checks(rows: list[dict], reference: float | None, big: int) -> list[dict]:
 # --------------------------------------------------------------------------------------
 # the entry point hinfsyn(method=...) (issue 9, item 1)
 # --------------------------------------------------------------------------------------
+def _cayley_reference(case: Case) -> tuple[float, str]:
+    """The optimum of a discrete case by an independent route: the exact bilinear map to continuous time.
+
+    ``z = (1 + s)/(1 - s)`` applied to ``G(-z)`` (``dostudy.lti.discrete.cayley_to_continuous`` with
+    ``infinity=+1``) maps the unit circle onto the imaginary axis and the disc onto the left half
+    plane, on every channel: the LFT commutes with it, so the discrete optimum equals the continuous
+    optimum of the mapped plant, which is regular here (``D21_c = G21(z = 1)``).  Solved by the
+    continuous verified bisection (``sb10ad``, Hamiltonian norm) to rtol 1e-8.
+    """
+    from dostudy.lti.discrete import cayley_to_continuous
+    from dostudy.synthesis.riccati import riccati_hinfsyn
+
+    P = case.P
+    n = P.nstates
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
+    Ac, Bc, Cc, Dc = cayley_to_continuous(A.reshape(n, n), B, C, D, infinity=1)
+    r = riccati_hinfsyn(control.ss(Ac, Bc, Cc, Dc), case.nmeas, case.ncon, rtol=1e-8)
+    return float(r.gamma), "bilinear map to continuous time + riccati_hinfsyn (sb10ad), rtol 1e-8"
+
+
 def _entry_reference(case: Case, log) -> tuple[float, str]:
     """Best known verified gamma of ``case``: the Riccati eps sweep (singular) or a fine bisection."""
     from dostudy.synthesis.riccati import riccati_hinfsyn, riccati_reference
+
+    if case.P.dt not in (0, None):
+        try:
+            return _cayley_reference(case)
+        except Exception as exc:  # recorded, the benchmark still runs
+            log(f"  reference of {case.name} failed: {type(exc).__name__}: {exc}")
+            return math.nan, f"failed: {type(exc).__name__}"
 
     D = np.asarray(case.P.D, dtype=float)
     nw, nz = case.P.ninputs - case.ncon, case.P.noutputs - case.nmeas
@@ -354,18 +451,21 @@ def _entry_reference(case: Case, log) -> tuple[float, str]:
         return math.nan, f"failed: {type(exc).__name__}"
 
 
-def bench_entry_point(case: Case, repeats: int, timeout: float, log=print) -> list[dict]:
-    """``hinfsyn(P, method=m)`` for each of :data:`ENTRY_METHODS`: a warm-up, then ``repeats`` timed calls."""
+def bench_entry_point(case: Case, repeats: int, timeout: float, log=print,
+                      methods=ENTRY_METHODS) -> list[dict]:
+    """``hinfsyn(P, method=m)`` for each of ``methods``: a warm-up, then ``repeats`` timed calls."""
     from dostudy.synthesis import hinfsyn
     from dostudy.synthesis.lmi import hinfsyn_lmi
 
     rows = []
     lmi_direct = math.nan
-    try:
-        lmi_direct = hinfsyn_lmi(case.P, case.nmeas, case.ncon).gamma
-    except Exception as exc:
-        log(f"  hinfsyn_lmi on {case.name} failed: {type(exc).__name__}: {exc}")
-    for method in ENTRY_METHODS:
+    if "lmi" in methods:
+        try:
+            lmi_direct = hinfsyn_lmi(case.P, case.nmeas, case.ncon).gamma
+        except Exception as exc:
+            log(f"  hinfsyn_lmi on {case.name} failed: {type(exc).__name__}: {exc}")
+    discrete = case.P.dt not in (0, None)
+    for method in methods:
         times, r, err = [], None, ""
         for k in range(repeats + 1):
             t0 = time.perf_counter()
@@ -382,7 +482,9 @@ def bench_entry_point(case: Case, repeats: int, timeout: float, log=print) -> li
                "median_time_s": statistics.median(times) if times else math.nan,
                "min_time_s": min(times) if times else math.nan, "route": "", "epsilon": None,
                "gamma_reported": math.nan, "gamma_verified": math.nan, "gamma_recheck": math.nan,
-               "resolution": math.nan, "fastest_controller_pole": math.nan, "stable": False,
+               "resolution": math.nan, "fastest_controller_pole": math.nan,
+               "fastest_controller_pole_z": math.nan,
+               "dt": float(case.P.dt) if discrete else 0.0, "spectral_radius": math.nan, "stable": False,
                "lmi_direct_gamma": lmi_direct, "skipped": "", "status": "failed" if err else "ok",
                "note": err}
         if r is not None and not err:
@@ -391,12 +493,15 @@ def bench_entry_point(case: Case, repeats: int, timeout: float, log=print) -> li
                        gamma_verified=r.verified_gamma, gamma_recheck=g2, stable=stable,
                        resolution=r.resolution,
                        fastest_controller_pole=r.fastest_controller_pole,
+                       fastest_controller_pole_z=r.fastest_controller_pole_z,
+                       spectral_radius=r.spectral_radius,
                        skipped="; ".join(f"{rt}: {why[:70]}" for rt, why in r.skipped),
                        route_times="; ".join(f"{rt} {1e3 * t:.1f} ms" for rt, t in r.times))
         rows.append(row)
+        zpole = f" |z|={row['fastest_controller_pole_z']:.3g}" if discrete else ""
         log(f"  {case.name:10s} hinfsyn {method:8s} route={row['route']:20s} "
             f"t={1e3 * row['median_time_s']:8.1f} ms  gamma_verified={row['gamma_verified']:.7g}  "
-            f"pole={row['fastest_controller_pole']:.3g} {err[:60]}")
+            f"pole={row['fastest_controller_pole']:.3g}{zpole} {err[:60]}")
     return rows
 
 
@@ -419,6 +524,17 @@ def _entry_checks(rows: list[dict]) -> list[dict]:
     if n is not None:
         add("hdd_noise", "auto takes the plain Riccati route (regular problem)", n["route"] == "riccati",
             n["route"] or n["note"])
+    for case in ("hdd_d26k4", "hdd_noise_d26k4"):
+        d = by.get((case, "auto"))
+        if d is not None:
+            add(case, f"auto median time <= {DISCRETE_TARGET_TIME:g} s, verified", d["stable"] and
+                d["median_time_s"] <= DISCRETE_TARGET_TIME, f"{1e3 * d['median_time_s']:.1f} ms, "
+                f"verified gamma {d['gamma_verified']:.7g}")
+    for (case, method), r in by.items():
+        if r["dt"] and math.isfinite(r.get("best_gamma", math.nan)):
+            rel = (r["gamma_verified"] - r["best_gamma"]) / r["best_gamma"]
+            add(case, f"{method}: verified gamma within 0.1 % of the bilinear-map reference",
+                abs(rel) <= 1e-3, f"{r['gamma_verified']:.7g} ({100 * rel:+.4f} %)")
     for (case, method), r in by.items():
         if method == "lmi":
             d = r["lmi_direct_gamma"]
@@ -432,17 +548,24 @@ def _entry_checks(rows: list[dict]) -> list[dict]:
 
 def run_entry_point_benchmark(repeats: int = 7, timeout: float = 180.0, out_dir: Path | None = OUT_DIR,
                               log=None):
-    """The :func:`~dostudy.synthesis.hinfsyn` rows: ``(rows, checks, info)``, written to ``out_dir``."""
+    """The :func:`~dostudy.synthesis.hinfsyn` rows: ``(rows, checks, info)``, written to ``out_dir``.
+
+    Continuous HDD and noise-aware HDD (methods :data:`ENTRY_METHODS`), then their discrete versions
+    at :data:`DISCRETE_RATES` (methods :data:`DISCRETE_ENTRY_METHODS`).
+    """
     if log is None:
         def log(msg):
             print(msg, flush=True)
     t_all = time.perf_counter()
     rows, refs = [], {}
-    for case in (hdd_case(), hdd_noise_case()):
+    cases = [(hdd_case(), ENTRY_METHODS), (hdd_noise_case(), ENTRY_METHODS)]
+    cases += [(hdd_discrete_case(label, dt, noise), DISCRETE_ENTRY_METHODS)
+              for label, dt in DISCRETE_RATES for noise in (False, True)]
+    for case, methods in cases:
         g_ref, how = _entry_reference(case, log)
         refs[case.name] = (g_ref, how, case.construction)
         log(f"case {case.name}: {case.P.nstates} states; best known {g_ref:.7g} ({how})")
-        case_rows = bench_entry_point(case, repeats, timeout, log)
+        case_rows = bench_entry_point(case, repeats, timeout, log, methods)
         best = min([g_ref] + [r["gamma_verified"] for r in case_rows if r["stable"]], default=math.nan)
         for r in case_rows:
             r["best_gamma"] = best
@@ -459,8 +582,9 @@ def run_entry_point_benchmark(repeats: int = 7, timeout: float = 180.0, out_dir:
     return rows, checks, info
 
 
-_ENTRY_COLS = ("case", "n_states", "method", "route", "runs", "median_time_s", "min_time_s", "gamma_reported",
-               "gamma_verified", "gamma_recheck", "best_gamma", "gap", "fastest_controller_pole", "epsilon",
+_ENTRY_COLS = ("case", "n_states", "dt", "method", "route", "runs", "median_time_s", "min_time_s",
+               "gamma_reported", "gamma_verified", "gamma_recheck", "best_gamma", "gap",
+               "fastest_controller_pole", "fastest_controller_pole_z", "spectral_radius", "epsilon",
                "resolution", "stable", "lmi_direct_gamma", "route_times", "skipped", "status", "note")
 
 
@@ -488,14 +612,20 @@ def _write_entry(rows, checks, info, out_dir: Path) -> None:
     for name, (g, how, construction) in info["references"].items():
         lines.append(f"- `{name}`: {construction}; best known {_fmt(g)} ({how})")
     lines += ["", "## Results", "",
+              "Discrete cases (`_d26k4`: dt = 37.88 us, 26.4 kHz; `_d50k`: 20 us): the fastest controller "
+              "pole is the pole `z` of largest equivalent continuous frequency `|ln z| / dt`, given with its "
+              "`|z|`; `method=\"lmi\"` is not run on them (the discrete LMI route is not implemented yet: it "
+              "raises).",
+              "",
               "| case | method | route | median time [ms] | verified gamma | gap to best "
-              "| fastest controller pole [rad/s] | eps | resolution |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "| fastest controller pole [rad/s] | its \\|z\\| | eps | resolution |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         gap = "nan" if not math.isfinite(r.get("gap", math.nan)) else f"{100 * r['gap']:+.4f} %"
+        zpole = f"{r['fastest_controller_pole_z']:.3g}" if r["dt"] else ""
         lines.append(f"| {r['case']} | {r['method']} | {r['route'] or r['status']} "
                      f"| {1e3 * r['median_time_s']:.1f} | {_fmt(r['gamma_verified'])} | {gap} "
-                     f"| {r['fastest_controller_pole']:.3g} "
+                     f"| {r['fastest_controller_pole']:.3g} | {zpole} "
                      f"| {_fmt(r['epsilon'])} | {r['resolution']:.1g} |")
     lines += ["", "Routes skipped (the `skipped` record of each result):", ""]
     for r in rows:
@@ -615,7 +745,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=str(OUT_DIR), help="output directory")
     ap.add_argument("--entry-point", action="store_true",
-                    help="only the hinfsyn(method=...) rows (HDD and noise-aware HDD)")
+                    help="only the hinfsyn(method=...) rows (HDD, noise-aware HDD; continuous and discrete)")
     ap.add_argument("--entry-repeats", type=int, default=7,
                     help="timed calls per hinfsyn method (after a warm-up)")
     a = ap.parse_args(argv)

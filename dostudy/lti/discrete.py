@@ -68,6 +68,7 @@ __all__ = [
     "cayley_to_continuous",
     "spectral_radius",
     "is_schur",
+    "equivalent_abscissa",
     "sample_time",
 ]
 
@@ -153,6 +154,24 @@ def is_schur(A, *, margin: float = 0.0) -> bool:
     if not (0.0 <= margin < 1.0):
         raise InvalidParameterError(f"margin must be in [0, 1), got {margin!r}")
     return spectral_radius(A) < 1.0 - margin
+
+
+def equivalent_abscissa(rho: float, dt: float) -> float:
+    """``ln(rho) / dt`` [rad/s]: the largest real part of ``s = ln(z) / dt`` over poles of modulus ``<= rho``.
+
+    The continuous-time decay rate equivalent to a discrete spectral radius ``rho`` at sample time
+    ``dt`` [s]: negative iff ``rho < 1``, ``-inf`` for ``rho = 0`` (every pole at the origin).
+
+    Examples
+    --------
+    >>> round(equivalent_abscissa(0.5, 0.1), 6), equivalent_abscissa(1.0, 0.1), equivalent_abscissa(0.0, 0.1)
+    (-6.931472, 0.0, -inf)
+    """
+    if not (dt > 0 and math.isfinite(dt)):
+        raise InvalidParameterError(f"dt must be finite and > 0, got {dt!r}")
+    if not (rho >= 0 and math.isfinite(rho)):
+        raise InvalidParameterError(f"rho must be finite and >= 0, got {rho!r}")
+    return -math.inf if rho == 0.0 else math.log(rho) / dt
 
 
 def _arrays(sys):

@@ -5,8 +5,10 @@
 * :mod:`.loop_shift` -- ``K (I - D22 K)^-1`` and ``Q/(1 - Q)`` (one home);
 * :mod:`.lmi` -- the verified LMI route (the paper's, eq. 13);
 * :mod:`.riccati` -- the SLICOT Riccati reference (optional, needs slycot);
+* :mod:`.riccati_discrete` -- its discrete-time sibling (SLICOT ``sb10dd``);
 * :mod:`.design` -- :func:`design_q`: the certified Q filter and Theorem 1.
-* :mod:`.hinfsyn` -- :func:`hinfsyn`: one certified entry point, ``method`` "auto" / "riccati" / "lmi".
+* :mod:`.hinfsyn` -- :func:`hinfsyn`: one certified entry point, ``method`` "auto" / "riccati" / "lmi",
+  for continuous- and discrete-time plants (discrete: the Riccati route only, so far).
 
 Imports :mod:`dostudy.lti` and :mod:`dostudy.models`.
 """
@@ -51,4 +53,10 @@ def __getattr__(name):
         return _riccati
     if hasattr(_riccati, name):
         return getattr(_riccati, name)
+    from . import riccati_discrete as _riccati_discrete
+
+    if name == "riccati_discrete":
+        return _riccati_discrete
+    if name in _riccati_discrete.__all__:
+        return getattr(_riccati_discrete, name)
     raise AttributeError(f"module 'dostudy.synthesis' has no attribute {name!r}")

@@ -17,6 +17,7 @@ import control
 import numpy as np
 
 from ..errors import InvalidParameterError, VerificationError
+from ..lti.discrete import equivalent_abscissa, is_schur, sample_time, spectral_radius
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from ..lti.realize import cascade_realization
 from ..models.classify import mirrored_model
@@ -33,16 +34,24 @@ class Theorem1Check:
     Attributes
     ----------
     poles : numpy.ndarray
-        Closed-loop poles [rad/s] (states of ``P`` and ``Q``).
+        Closed-loop poles [rad/s] (states of ``P`` and ``Q``); discrete time: the poles ``z``.
     spectral_abscissa : float
-        Largest real part of ``poles`` [rad/s].
+        Largest real part of ``poles`` [rad/s]; discrete time: ``ln(spectral_radius) / dt``, the
+        largest real part of the equivalent ``s = ln(z) / dt``.
     stable : bool
-        ``spectral_abscissa < 0``.
+        ``spectral_abscissa < 0``; discrete time: all poles inside the unit circle
+        (:func:`~dostudy.lti.discrete.is_schur`).
+    spectral_radius : float
+        Discrete time: largest ``|z|`` of ``poles``; ``nan`` in continuous time.
+    dt : float
+        Sample time [s] (``0.0``: continuous time).
     """
 
     poles: np.ndarray
     spectral_abscissa: float
     stable: bool
+    spectral_radius: float = float("nan")
+    dt: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -96,16 +105,31 @@ class QDesign:
         return bool(self.synthesis.diagnostics.stable_q_fallback)
 
 
+def _is_discrete(P) -> bool:
+    return isinstance(P, (control.StateSpace, control.TransferFunction)) and P.dt not in (0, None)
+
+
 def _unit_weight_plant(P) -> GeneralizedPlant:
     # eq. (12) with W1 = W2 = 1: z1 = w - u_Q, z2 = -u_Q, states of P only
+    if _is_discrete(P):  # a discrete StateSpace as given, a discrete transfer function as a cascade
+        return generalized_plant(P, 1.0, 1.0)
     return generalized_plant(cascade_realization(P, "P"), 1.0, 1.0)
 
 
 def theorem1_check(P, Q: control.StateSpace) -> Theorem1Check:
-    """Poles of the loop ``u_Q = Q y``, ``y = P (w - u_Q) + u_Q`` (eq. 11) and their stability."""
+    """Poles of the loop ``u_Q = Q y``, ``y = P (w - u_Q) + u_Q`` (eq. 11) and their stability.
+
+    For a discrete-time ``P`` (``dt > 0`` or ``True``; ``Q`` on the same time base) the loop is
+    stable when its poles are inside the unit circle.
+    """
     cl = _unit_weight_plant(P).lft(Q)
     A = np.asarray(cl.A, dtype=float)
     poles = np.linalg.eigvals(A) if A.size else np.array([], dtype=complex)
+    if _is_discrete(P):
+        dt = sample_time(P)
+        rho = spectral_radius(A)
+        return Theorem1Check(poles=poles, spectral_abscissa=equivalent_abscissa(rho, dt),
+                             stable=bool(is_schur(A)), spectral_radius=rho, dt=dt)
     sa = spectral_abscissa(A)
     return Theorem1Check(poles=poles, spectral_abscissa=sa, stable=bool(sa < 0))
 

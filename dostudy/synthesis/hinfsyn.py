@@ -21,6 +21,19 @@ requested level: Riccati on a regular problem, the regularized sweep on a singul
 when the Riccati route fails, times out or cannot reach the requested level. ``"riccati"``
 (either Riccati route, by regularity) and ``"lmi"`` force a route.
 
+**Discrete time** (``G.dt > 0`` or ``True``, issue 9 item 4): the Riccati routes use SLICOT
+``sb10dd`` (:func:`~dostudy.synthesis.riccati_discrete.riccati_hinfsyn_discrete`: the same
+verified bisection, guard and regularization; no time scaling), and the certificate below checks
+the closed loop in the unit circle (:func:`~dostudy.lti.discrete.is_schur`), the norm over the
+unit circle and the resolution on ``z = e^{j theta}``. The discrete LMI route is not implemented
+yet: ``method="lmi"`` raises :class:`~dostudy.errors.InvalidParameterError` and ``"auto"`` has no
+LMI fallback (the failure lists the Riccati attempts).  Measured on the paper's HDD problem in
+discrete time (ZOH plant, Tustin weights; ``data/benchmarks/synthesis_entry.md``, medians of 7):
+``"auto"`` takes the regularized sb10dd route at ``eps = 1e-5`` in 71 ms at 26.4 kHz (verified
+gamma 2.98540, +0.004 % of 2.98528, the optimum of the same problem mapped to continuous time by
+the exact bilinear map) and 70 ms at 50 kHz (3.15057, +0.004 %); with the noise weight (regular)
+plain sb10dd, 74 / 76 ms.
+
 **Certificate.** Whatever the route, the returned controller passed the same check, made here
 and not by the route: the closed loop of the *original* plant is rebuilt with
 :meth:`~dostudy.synthesis.plant.GeneralizedPlant.lft`, its state matrix is Hurwitz, and its
@@ -50,8 +63,9 @@ verified gamma 3.08594 (+0.005 % of 3.0858, the Riccati reference at ``eps = 1e-
 gives 3.08898 in 0.3 s. The noise-aware (regular) plant: plain Riccati, 60 ms.
 
 This module is longer than 600 lines because the one entry point carries its three routes, the
-certificate they share and the guarded LMI child (with the transport of its result) under one
-failure policy; the certificate can move to a module of its own when another caller needs it.
+certificate they share (in continuous and discrete time) and the guarded LMI child (with the
+transport of its result) under one failure policy; the certificate can move to a module of its
+own when another caller needs it.
 """
 
 from __future__ import annotations
@@ -78,6 +92,7 @@ from ..errors import (
     SynthesisError,
     VerificationError,
 )
+from ..lti.discrete import equivalent_abscissa, is_schur, sigma_max_unit_circle, spectral_radius
 from ..lti.hinfnorm import hinf_norm, sigma_max, spectral_abscissa
 from ..lti.realize import balance_arrays
 from .lmi import LmiOptions, hinfsyn_lmi, make_options
@@ -132,7 +147,8 @@ class Candidate:
     eps : float or None
         Regularization level (``None`` unless ``route == "riccati_regularized"``).
     freq_scale : float or None
-        Time scaling of the realization given to ``sb10ad`` [rad/s] (``None`` for the LMI).
+        Time scaling of the realization given to ``sb10ad`` [rad/s] (``None`` for the LMI and for a
+        discrete plant: ``sb10dd`` gets no time scaling).
     level : float or None
         Requested level (fixed-gamma design); ``None`` for an optimum search.
     gamma : float
@@ -152,11 +168,13 @@ class Candidate:
     K : control.StateSpace or None
         The controller (``None`` if the route returned none).
     spectral_abscissa : float
-        Of the closed loop [rad/s].
+        Of the closed loop [rad/s] (discrete time: ``ln(spectral_radius) / dt``).
     resolution : float
         :attr:`Certificate.resolution`.
     detail : object
         The route's result, or its exception.
+    spectral_radius : float
+        Largest ``|z|`` of the closed-loop poles (discrete time; ``nan`` in continuous time).
     """
 
     route: str
@@ -173,6 +191,7 @@ class Candidate:
     spectral_abscissa: float = math.nan
     resolution: float = math.nan
     detail: object = field(default=None, repr=False, compare=False)
+    spectral_radius: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -190,7 +209,8 @@ class SynthesisResult:
         H-infinity norm of the closed loop of the *original* plant, recomputed here by
         :func:`~dostudy.lti.hinfnorm.hinf_norm` (``<= gamma (1 + CERT_RTOL)``): the number to use.
     stable : bool
-        Closed loop internally stable (always True for a returned result).
+        Closed loop internally stable (always True for a returned result): Hurwitz in continuous
+        time, Schur (poles inside the unit circle) in discrete time.
     route : str
         ``"riccati"``, ``"riccati_regularized"`` or ``"lmi"``.
     method : str
@@ -202,11 +222,14 @@ class SynthesisResult:
     level : float or None
         The requested level (``gamma``, or ``best (1 + suboptimality)``), ``None`` for an optimum.
     spectral_abscissa : float
-        Largest real part of the closed-loop poles [rad/s].
+        Largest real part of the closed-loop poles [rad/s] (discrete time: of ``s = ln(z) / dt``,
+        i.e. ``ln(spectral_radius) / dt``).
     resolution : float
         Numerical resolution of the certificate (:attr:`Certificate.resolution`, ``<= resolution_rtol``).
     fastest_controller_pole : float
-        Largest ``|pole|`` of ``K`` [rad/s] (0 for a static controller).
+        Largest ``|pole|`` of ``K`` [rad/s] (0 for a static controller). Discrete time: the largest
+        equivalent continuous frequency ``|ln z| / dt`` of a pole ``z`` of ``K`` (``inf`` for a pole
+        exactly at ``z = 0``), its modulus in :attr:`fastest_controller_pole_z`.
     times : tuple of (str, float)
         Wall time [s] of each route tried, in order.
     skipped : tuple of (str, str)
@@ -217,7 +240,16 @@ class SynthesisResult:
         Wall time of the whole call [s].
     detail : RiccatiResult or HinfSynResult
         The route's own result (``HinfSynResult`` comes back from the forked child: its
-        ``StateSpace`` objects are rebuilt from their matrices, without signal names).
+        ``StateSpace`` objects are rebuilt from their matrices, without signal names;
+        ``DiscreteRiccatiResult`` for a discrete plant).
+    dt : float
+        Sample time of the plant [s] (``0.0``: continuous; ``1.0`` for ``dt=True``); ``K`` is on the
+        plant's time base.
+    spectral_radius : float
+        Discrete time: largest ``|z|`` of the closed-loop poles (``< 1``); ``nan`` in continuous time.
+    fastest_controller_pole_z : float
+        Discrete time: ``|z|`` of the pole of ``K`` counted in :attr:`fastest_controller_pole`
+        (``nan`` in continuous time or for a static controller).
     """
 
     K: control.StateSpace
@@ -237,6 +269,9 @@ class SynthesisResult:
     candidates: tuple[Candidate, ...]
     total_time: float
     detail: object = field(default=None, repr=False, compare=False)
+    dt: float = 0.0
+    spectral_radius: float = math.nan
+    fastest_controller_pole_z: float = math.nan
 
     def time_of(self, route: str) -> float:
         """Wall time [s] spent in ``route`` (``nan`` if it was not tried)."""
@@ -257,13 +292,15 @@ class Certificate:
     Attributes
     ----------
     verified_gamma : float
-        ``hinf_norm(G.lft(K))`` (``inf`` if the closed loop is not Hurwitz).
+        ``hinf_norm(G.lft(K))`` (``inf`` if the closed loop is not Hurwitz, or for a discrete plant
+        not Schur; the norm is then the discrete one, over the unit circle).
     stable : bool
-        Closed-loop state matrix Hurwitz.
+        Closed-loop state matrix Hurwitz (discrete plant: Schur, :func:`~dostudy.lti.discrete.is_schur`).
     spectral_abscissa : float
-        Largest real part of the closed-loop poles [rad/s].
+        Largest real part of the closed-loop poles [rad/s] (discrete: ``ln(spectral_radius) / dt``).
     peak_frequency : float
-        Where the norm is attained [rad/s] (``inf``: at infinite frequency; ``nan`` if unstable).
+        Where the norm is attained [rad/s] (``inf``: at infinite frequency; ``nan`` if unstable;
+        discrete: ``theta / dt``).
     resolution : float
         Largest disagreement, relative to ``verified_gamma``, between two evaluations of the
         closed-loop gain on a frequency grid through the closed-loop pole range and at the peak:
@@ -278,29 +315,52 @@ class Certificate:
     spectral_abscissa: float
     peak_frequency: float
     resolution: float
+    spectral_radius: float = math.nan
 
 
-def _freqresp(A, B, C, D, w) -> np.ndarray:
-    """``C (j w I - A)^-1 B + D`` for each ``w`` [rad/s], shape ``(len(w), p, m)`` (batched solves)."""
+def _freqresp(A, B, C, D, w, *, points=None) -> np.ndarray:
+    """``C (j w I - A)^-1 B + D`` for each ``w`` [rad/s], shape ``(len(w), p, m)`` (batched solves).
+
+    ``points``: evaluate at these complex points instead of ``j w`` (discrete time: ``e^{j theta}``).
+    """
     n = A.shape[0]
     out = np.broadcast_to(D.astype(complex), (w.size,) + D.shape).copy()
     if n:
-        M = 1j * w[:, None, None] * np.eye(n)[None] - A[None]
+        M = (1j * w if points is None else points)[:, None, None] * np.eye(n)[None] - A[None]
         out += C[None] @ np.linalg.solve(M, np.broadcast_to(B, (w.size,) + B.shape))
     return out
+
+
+def _grid_discrete(Acl: np.ndarray, theta_peak: float) -> np.ndarray:
+    """Angles [rad/sample] through the closed-loop poles' range of ``|ln z|``, up to ``pi``, and the peak."""
+    ev = np.linalg.eigvals(Acl).astype(complex)  # eigvals of a real matrix can come back real
+    mag = np.abs(np.log(ev[np.abs(ev) > 0]))
+    mag = mag[mag > 0]
+    lo = min(float(np.min(mag)) / 10.0, math.pi / 10.0) if mag.size else 1e-3
+    th = np.geomspace(max(lo, 1e-12), math.pi, 48)
+    if math.isfinite(theta_peak) and 0 < theta_peak <= math.pi:
+        th = np.append(th, theta_peak)
+    return th
 
 
 def _resolution(G: GeneralizedPlant, K: control.StateSpace, cl: control.StateSpace, g: float,
                 w_peak: float) -> float:
     Acl = np.asarray(cl.A, dtype=float)
-    ev = np.abs(np.linalg.eigvals(Acl))
-    ev = ev[ev > 0]
-    lo, hi = (float(np.min(ev)) / 10.0, float(np.max(ev)) * 10.0) if ev.size else (1e-3, 1e3)
-    w = np.geomspace(lo, hi, 48)
-    if math.isfinite(w_peak) and w_peak > 0:
-        w = np.append(w, w_peak)
-    s_ss = sigma_max(Acl, np.asarray(cl.B, float), np.asarray(cl.C, float), np.asarray(cl.D, float), w)
-    Gw = _freqresp(G.A, G.B, G.C, G.D, w)
+    points = None
+    if G.is_discrete:
+        w = _grid_discrete(Acl, w_peak * G.sample_time)  # theta [rad/sample]
+        points = np.exp(1j * w)
+        s_ss = sigma_max_unit_circle(Acl, np.asarray(cl.B, float), np.asarray(cl.C, float),
+                                     np.asarray(cl.D, float), w)
+    else:
+        ev = np.abs(np.linalg.eigvals(Acl))
+        ev = ev[ev > 0]
+        lo, hi = (float(np.min(ev)) / 10.0, float(np.max(ev)) * 10.0) if ev.size else (1e-3, 1e3)
+        w = np.geomspace(lo, hi, 48)
+        if math.isfinite(w_peak) and w_peak > 0:
+            w = np.append(w, w_peak)
+        s_ss = sigma_max(Acl, np.asarray(cl.B, float), np.asarray(cl.C, float), np.asarray(cl.D, float), w)
+    Gw = _freqresp(G.A, G.B, G.C, G.D, w, points=points)
     G11, G12 = Gw[:, : G.nz, : G.nw], Gw[:, : G.nz, G.nw:]
     G21, G22 = Gw[:, G.nz:, : G.nw], Gw[:, G.nz:, G.nw:]
     Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (K.A, K.B, K.C, K.D))
@@ -308,7 +368,7 @@ def _resolution(G: GeneralizedPlant, K: control.StateSpace, cl: control.StateSpa
     Ak, Bk, Ck = Ak.reshape(n_k, n_k), Bk.reshape(n_k, G.ny), Ck.reshape(G.nu, n_k)
     worst = 0.0
     for A_, B_, C_ in ((Ak, Bk, Ck), balance_arrays(Ak, Bk, Ck)[:3]):
-        Kw = _freqresp(A_, B_, C_, Dk.reshape(G.nu, G.ny), w)
+        Kw = _freqresp(A_, B_, C_, Dk.reshape(G.nu, G.ny), w, points=points)
         T = G11 + G12 @ Kw @ np.linalg.solve(np.eye(G.ny)[None] - G22 @ Kw, G21)
         s_pw = np.linalg.svd(T, compute_uv=False)[:, 0]
         worst = max(worst, float(np.max(np.abs(s_pw - s_ss))) / g)
@@ -318,9 +378,10 @@ def _resolution(G: GeneralizedPlant, K: control.StateSpace, cl: control.StateSpa
 def certify(G: GeneralizedPlant, K: control.StateSpace) -> Certificate:
     """The independent check of ``K`` on the original plant ``G``: stability, norm, resolution.
 
-    The closed loop is rebuilt with :meth:`GeneralizedPlant.lft`, checked Hurwitz, its norm
-    computed by :func:`~dostudy.lti.hinfnorm.hinf_norm`, and the numerical resolution of that
-    norm estimated (:class:`Certificate`).
+    The closed loop is rebuilt with :meth:`GeneralizedPlant.lft`, checked Hurwitz (a discrete
+    plant: Schur, :func:`~dostudy.lti.discrete.is_schur`), its norm computed by
+    :func:`~dostudy.lti.hinfnorm.hinf_norm` (over the unit circle for a discrete plant), and the
+    numerical resolution of that norm estimated (:class:`Certificate`).
 
     Raises
     ------
@@ -329,6 +390,15 @@ def certify(G: GeneralizedPlant, K: control.StateSpace) -> Certificate:
     """
     cl = G.lft(K)
     A = np.asarray(cl.A, dtype=float)
+    if G.is_discrete:
+        rho = spectral_radius(A)
+        sa = equivalent_abscissa(rho, G.sample_time)
+        if not is_schur(A):
+            return Certificate(math.inf, False, sa, math.nan, math.nan, rho)
+        g, w_peak = hinf_norm(cl, return_frequency=True)
+        g = float(g)
+        res = _resolution(G, K, cl, g, float(w_peak)) if g > 0 else 0.0
+        return Certificate(g, True, sa, float(w_peak), res, rho)
     sa = spectral_abscissa(A) if A.size else -math.inf
     if not sa < 0:
         return Certificate(math.inf, False, sa, math.nan, math.nan)
@@ -347,7 +417,10 @@ def _candidate(G, route, eps, fs, level, gamma, K, t0, opts, detail=None) -> Can
                          f"VerificationError: {exc}", K, math.nan, math.nan, detail)
     ver, tol = cert.verified_gamma, opts["resolution_rtol"]
     error = ""
-    if not cert.stable:
+    if not cert.stable and G.is_discrete:
+        error = ("the closed loop of the original plant is not Schur (spectral radius "
+                 f"{cert.spectral_radius:.6g} >= 1)")
+    elif not cert.stable:
         error = ("the closed loop of the original plant is not Hurwitz (spectral abscissa "
                  f"{cert.spectral_abscissa:.3g} rad/s)")
     elif not ver <= gamma * (1 + CERT_RTOL):
@@ -360,7 +433,7 @@ def _candidate(G, route, eps, fs, level, gamma, K, t0, opts, detail=None) -> Can
     elif level is not None and not ver <= level * (1 + CERT_RTOL):
         error = f"verified norm {ver:.7g} above the requested level {level:.7g}"
     return Candidate(route, eps, fs, level, gamma, ver, cert.stable, not error, time.perf_counter() - t0,
-                     error, K, cert.spectral_abscissa, cert.resolution, detail)
+                     error, K, cert.spectral_abscissa, cert.resolution, detail, cert.spectral_radius)
 
 
 def _failed(route, eps, fs, level, t0, exc) -> Candidate:
@@ -392,12 +465,25 @@ class _Stage:
     last_error: Exception | None = None
 
 
+def _riccati_discrete_module():
+    try:
+        from . import riccati_discrete
+    except Exception as exc:  # noqa: BLE001 - an optional module may fail for any reason
+        raise OptionalDependencyError(f"the discrete Riccati route is unavailable: {exc}") from exc
+    return riccati_discrete
+
+
 def _riccati_call(G, eps, fs, level, opts, route) -> Candidate:
     t0 = time.perf_counter()
     try:
         R = _riccati_module()
         Psyn = G if eps is None else R.regularize(G, eps)
-        r = R.riccati_hinfsyn(Psyn, gamma=level, timeout=opts["timeout"], freq_scale=fs, rtol=opts["rtol"])
+        if G.is_discrete:  # SLICOT sb10dd (no time scaling: fs is None)
+            r = _riccati_discrete_module().riccati_hinfsyn_discrete(
+                Psyn, gamma=level, timeout=opts["timeout"], rtol=opts["rtol"])
+        else:
+            r = R.riccati_hinfsyn(Psyn, gamma=level, timeout=opts["timeout"], freq_scale=fs,
+                                  rtol=opts["rtol"])
     except (SynthesisError, OptionalDependencyError, ModelError) as exc:
         return _failed(route, eps, fs, level, t0, exc)
     return _candidate(G, route, eps, fs, level, float(r.gamma), r.K, t0, opts, r)
@@ -410,8 +496,9 @@ def _riccati_stage(G: GeneralizedPlant, regular: bool, gamma, suboptimality, opt
     t0 = time.perf_counter()
     levels = [None] if regular else list(opts["eps_values"])
     fatal = None
+    scales = (None,) if G.is_discrete else opts["freq_scales"]  # a time scaling is continuous-only
     for eps in levels:
-        for fs in opts["freq_scales"]:
+        for fs in scales:
             c = _riccati_call(G, eps, fs, gamma, opts, route)
             st.candidates.append(c)
             if isinstance(c.detail, Exception):
@@ -600,12 +687,18 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
             timeout: float = DEFAULT_TIMEOUT, eps_values=DEFAULT_EPS_VALUES, sweep: str = "first",
             freq_scales=DEFAULT_FREQ_SCALES, rtol: float = 1e-4, resolution_rtol: float = RESOLUTION_RTOL,
             lmi_options: LmiOptions | None = None) -> SynthesisResult:
-    """Certified H-infinity controller of a continuous-time generalized plant, by the route ``method``.
+    """Certified H-infinity controller of a generalized plant (continuous or discrete time), by ``method``.
+
+    A discrete-time plant (``dt > 0`` or ``True``) takes the discrete Riccati route (SLICOT
+    ``sb10dd``, :func:`~dostudy.synthesis.riccati_discrete.riccati_hinfsyn_discrete`; regularized
+    if singular) and discrete certificates (closed loop Schur, norm over the unit circle); its LMI
+    route is not implemented yet (``method="lmi"`` raises, ``"auto"`` has no fallback).
 
     Parameters
     ----------
     P : GeneralizedPlant or control.StateSpace
-        Generalized plant, inputs ``[w, u]``, outputs ``[z, y]`` (``u``, ``y`` last).
+        Generalized plant, inputs ``[w, u]``, outputs ``[z, y]`` (``u``, ``y`` last); continuous
+        or discrete time.
     nmeas, ncon : int, optional
         Numbers of measurements and controls (needed for a StateSpace; checked for a
         GeneralizedPlant).
@@ -629,7 +722,7 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
         every level, keep the least verified gamma.
     freq_scales : sequence of float
         Realization time scalings [rad/s] given to ``sb10ad``, tried in turn at a level until one
-        gives a certified controller.
+        gives a certified controller (continuous time only: unused for a discrete plant).
     rtol : float
         Relative width at which the Riccati verified bisection on gamma stops.
     resolution_rtol : float
@@ -647,10 +740,11 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
     Raises
     ------
     InvalidParameterError
-        An unknown ``method`` or ``sweep``, ``gamma`` with ``suboptimality``, or a bad value.
+        An unknown ``method`` or ``sweep``, ``gamma`` with ``suboptimality``, or a bad value;
+        ``method="lmi"`` on a discrete-time plant (not implemented yet).
     ModelError, NotStabilizableError
-        Not a continuous-time partitioned plant; ``(A, B2)`` not stabilizable or ``(C2, A)`` not
-        detectable.
+        Not a partitioned plant; ``(A, B2)`` not stabilizable or ``(C2, A)`` not detectable (for a
+        discrete plant: the modes with ``|z| >= 1``).
     VerificationError
         No route gave a certified controller (the message lists every attempt and what to try).
         A forced route that returned no controller at all raises its own error type instead
@@ -690,6 +784,11 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
                 resolution_rtol=resolution_rtol,
                 lmi_options=make_options(lmi_options, **over))  # validated before any solve
     G = _as_plant(P, nmeas, ncon)
+    if G.is_discrete and method == "lmi":
+        raise InvalidParameterError(
+            f"method='lmi' on a discrete-time plant (dt={G.dt!r}): the discrete LMI route (discrete "
+            "bounded-real lemma) is not implemented yet; use method='auto' or 'riccati' (SLICOT sb10dd)"
+        )
     G.check_assumptions()
     regular = is_regular(G)
     ric_route = "riccati" if regular else "riccati_regularized"
@@ -709,6 +808,9 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
             skipped.append((ric_route, st.reason))
     if method == "riccati":
         skipped.append(("lmi", "method='riccati' forces the Riccati route"))
+    elif G.is_discrete:
+        skipped.append(("lmi", "discrete-time plant: the discrete LMI route (discrete bounded-real lemma) is "
+                               "not implemented yet"))
     elif stages and stages[-1].chosen is not None:
         c = stages[-1].chosen
         skipped.append(("lmi", f"not needed: the {ric_route} route gave a certified controller (verified "
@@ -721,27 +823,48 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
             skipped.append(("lmi", st.reason))
     chosen = stages[-1].chosen if stages else None
     if chosen is None:
-        raise _no_controller(method, stages, skipped)
+        raise _no_controller(method, stages, skipped, G.is_discrete)
     K = chosen.K
     kp = np.linalg.eigvals(np.asarray(K.A, dtype=float)) if K.nstates else np.zeros(0)
+    fastest, fastest_z, dt = (float(np.max(np.abs(kp))) if kp.size else 0.0), math.nan, 0.0
+    if G.is_discrete:
+        dt = G.sample_time
+        fastest, fastest_z = _fastest_discrete_pole(kp, dt)
     return SynthesisResult(
         K=K, gamma=chosen.gamma, verified_gamma=chosen.verified_gamma, stable=chosen.stable,
         route=chosen.route, method=method, epsilon=chosen.eps, regular=regular, level=chosen.level,
         spectral_abscissa=chosen.spectral_abscissa, resolution=chosen.resolution,
-        fastest_controller_pole=float(np.max(np.abs(kp))) if kp.size else 0.0,
+        fastest_controller_pole=fastest,
         times=tuple((s.route, s.time) for s in stages), skipped=tuple(skipped),
         candidates=tuple(c for s in stages for c in s.candidates), total_time=time.perf_counter() - t_start,
-        detail=chosen.detail,
+        detail=chosen.detail, dt=dt, spectral_radius=chosen.spectral_radius,
+        fastest_controller_pole_z=fastest_z,
     )
 
 
-def _no_controller(method: str, stages: list[_Stage], skipped) -> Exception:
+def _fastest_discrete_pole(kp: np.ndarray, dt: float) -> tuple[float, float]:
+    """``(|ln z| / dt, |z|)`` of the pole ``z`` of largest equivalent continuous frequency.
+
+    ``(0, nan)`` for a static controller; a pole exactly at ``z = 0`` counts as infinitely fast.
+    """
+    if not kp.size:
+        return 0.0, math.nan
+    kp = np.asarray(kp, dtype=complex)  # the log of a negative real pole is complex
+    freq = np.where(kp == 0, math.inf, np.abs(np.log(np.where(kp == 0, 1.0, kp)))) / dt
+    k = int(np.argmax(freq))
+    return float(freq[k]), float(abs(kp[k]))
+
+
+def _no_controller(method: str, stages: list[_Stage], skipped, discrete: bool = False) -> Exception:
     """The error when no route gave a certified controller: every reason, and what to try."""
     tried = "; ".join(f"{r}: {why}" for r, why in skipped if any(s.route == r for s in stages))
     hint = ("try: a larger gamma or suboptimality; other eps_values (larger ones are better conditioned, "
             "smaller ones reach lower levels); a larger timeout")
-    hint += ("; method='auto'" if method != "auto" else
-             "; method='lmi' with lmi_options (e.g. max_suboptimality)")
+    if discrete:
+        hint += " (discrete-time plant: the discrete LMI route is not implemented yet, no fallback)"
+    else:
+        hint += ("; method='auto'" if method != "auto" else
+                 "; method='lmi' with lmi_options (e.g. max_suboptimality)")
     msg = f"no certified controller (method={method!r}): {tried}. {hint}"
     produced = any(c.K is not None for s in stages for c in s.candidates)
     last = next((s.last_error for s in reversed(stages) if s.last_error is not None), None)

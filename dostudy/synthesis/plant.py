@@ -32,6 +32,7 @@ from ..errors import (
     VerificationError,
 )
 from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients
+from ..lti.discrete import sample_time
 from ..lti.realize import cascade_from_roots, cascade_realization
 
 __all__ = [
@@ -56,18 +57,19 @@ def _mat(x, r, c) -> np.ndarray:
 
 @dataclass(frozen=True)
 class GeneralizedPlant:
-    """A partitioned continuous-time plant ``[z; y] = G [w; u]``.
+    """A partitioned plant ``[z; y] = G [w; u]``, continuous-time or discrete-time.
 
     Inputs are ordered ``[w (nw), u (nu)]`` and outputs ``[z (nz), y (ny)]``::
 
-        dx/dt = A x + B1 w + B2 u
+        dx/dt = A x + B1 w + B2 u        (discrete time, dt > 0: x[k+1] = A x[k] + B1 w[k] + B2 u[k])
         z     = C1 x + D11 w + D12 u
         y     = C2 x + D21 w + D22 u
 
     Attributes
     ----------
     sys : control.StateSpace
-        The whole plant.
+        The whole plant; its ``dt`` is the plant's time base (``0`` or ``None``: continuous;
+        ``dt > 0`` [s] or ``True``, python-control's unspecified sample time: discrete).
     nw, nu, nz, ny : int
         Numbers of exogenous inputs, control inputs, performance outputs and
         measurements (``ncon = nu``, ``nmeas = ny``).
@@ -84,7 +86,7 @@ class GeneralizedPlant:
         if not isinstance(sys, control.StateSpace):
             raise ModelError(f"GeneralizedPlant.sys must be a control.StateSpace, got {type(sys).__name__}")
         if sys.dt not in (0, None):
-            raise ModelError(f"the generalized plant must be continuous-time (dt=0), got dt={sys.dt}")
+            sample_time(sys)  # discrete: dt > 0 finite, or True (raises ModelError otherwise)
         for name in ("nw", "nu", "nz", "ny"):
             v = getattr(self, name)
             if not isinstance(v, (int, np.integer)) or v < 1:
@@ -108,6 +110,22 @@ class GeneralizedPlant:
         if not isinstance(sys, control.StateSpace):
             raise ModelError(f"expected a control.StateSpace, got {type(sys).__name__}")
         return cls(sys, sys.ninputs - int(ncon), int(ncon), sys.noutputs - int(nmeas), int(nmeas))
+
+    # --- time base ---------------------------------------------------------------------
+    @property
+    def dt(self) -> float | bool | None:
+        """The time base of ``sys``: ``0`` (or ``None``) continuous, ``> 0`` [s] or ``True`` discrete."""
+        return self.sys.dt
+
+    @property
+    def is_discrete(self) -> bool:
+        """``dt > 0`` or ``dt=True``: stability is in the unit circle, frequencies ``z = e^{j theta}``."""
+        return self.sys.dt not in (0, None)
+
+    @property
+    def sample_time(self) -> float:
+        """Sample time [s] (``1.0`` for ``dt=True``; ``0.0`` for a continuous plant)."""
+        return sample_time(self.sys) if self.is_discrete else 0.0
 
     # --- sizes -------------------------------------------------------------------------
     @property
@@ -175,10 +193,13 @@ class GeneralizedPlant:
     def lft(self, K: control.StateSpace, *, cond_limit: float = 1e12) -> control.StateSpace:
         """Closed loop ``w -> z`` with ``u = K y`` (the lower LFT, ``D22`` included).
 
+        The formulas are the same in discrete time; the closed loop keeps the plant's ``dt``.
+
         Parameters
         ----------
         K : control.StateSpace
-            Controller with ``ny`` inputs and ``nu`` outputs.
+            Controller with ``ny`` inputs and ``nu`` outputs; with states, on the plant's time base
+            (a static ``K`` fits both).
         cond_limit : float
             ``I - D_K D22`` with a larger condition number counts as singular.
 
@@ -186,6 +207,8 @@ class GeneralizedPlant:
         ------
         VerificationError
             The loop is not well posed (``I - D_K D22`` singular).
+        InvalidParameterError
+            Wrong sizes, or a dynamic ``K`` on another time base than the plant.
 
         Examples
         --------
@@ -202,6 +225,11 @@ class GeneralizedPlant:
             raise InvalidParameterError(
                 f"K must have {self.ny} input(s) and {self.nu} output(s), got {K.ninputs} and {K.noutputs}"
             )
+        if K.nstates and not _same_timebase(self.sys.dt, K.dt):
+            raise InvalidParameterError(
+                f"K has dt={K.dt!r} but the plant has dt={self.sys.dt!r}: a controller with states must "
+                "be on the plant's time base"
+            )
         Ak, Bk, Ck, Dk = ss_matrices(K)
         M = np.eye(self.nu) - Dk @ D22
         if np.linalg.cond(M) > cond_limit:
@@ -215,63 +243,86 @@ class GeneralizedPlant:
         Bcl = np.vstack([B1 + B2 @ R @ Dk @ D21, Bk @ S @ D21])
         Ccl = np.hstack([C1 + D12 @ R @ Dk @ C2, D12 @ R @ Ck])
         Dcl = D11 + D12 @ R @ Dk @ D21
+        if self.is_discrete:
+            return control.ss(Acl, Bcl, Ccl, Dcl, self.sys.dt)
         return control.ss(Acl, Bcl, Ccl, Dcl)
 
     def check_assumptions(self, tol: float = PBH_TOL) -> None:
         """Raise :class:`NotStabilizableError` unless ``(A, B2)`` is stabilizable and
-        ``(C2, A)`` detectable (PBH tests, see :func:`check_stabilizable`)."""
-        check_stabilizable(self.A, self.B2, tol=tol)
-        check_detectable(self.C2, self.A, tol=tol)
+        ``(C2, A)`` detectable (PBH tests, see :func:`check_stabilizable`; for a discrete plant
+        the modes tested are those with ``|z| >= 1``)."""
+        check_stabilizable(self.A, self.B2, tol=tol, discrete=self.is_discrete)
+        check_detectable(self.C2, self.A, tol=tol, discrete=self.is_discrete)
+
+
+def _continuous_dt(dt) -> bool:
+    return dt is None or dt is False or (dt is not True and dt == 0)
+
+
+def _same_timebase(dt1, dt2) -> bool:
+    """Both continuous, or both discrete with the same sample time (``None``: unspecified, fits both)."""
+    if dt1 is None or dt2 is None:
+        return True
+    if _continuous_dt(dt1) or _continuous_dt(dt2):
+        return _continuous_dt(dt1) and _continuous_dt(dt2)
+    if dt1 is True or dt2 is True:
+        return dt1 is True and dt2 is True
+    return float(dt1) == float(dt2)
 
 
 # --------------------------------------------------------------------------------------
 # PBH tests
 # --------------------------------------------------------------------------------------
-def _pbh(A: np.ndarray, M: np.ndarray, tol: float, what: str, fix: str) -> None:
+def _pbh(A: np.ndarray, M: np.ndarray, tol: float, what: str, fix: str, discrete: bool = False) -> None:
     n = A.shape[0]
     if n == 0:
         return
     if not (0.0 < tol < 1.0):
         raise InvalidParameterError(f"PBH tolerance must be in (0, 1), got {tol!r}")
     scale = max(1.0, np.linalg.norm(np.hstack([A, M]), 2))
+    region = "|z| >= 1" if discrete else "Re >= 0"
     for lam in np.linalg.eigvals(A):
-        if lam.real < -tol * max(1.0, abs(lam)):
+        if discrete and abs(lam) < 1.0 - tol:
+            continue  # stable mode (inside the unit circle): no condition
+        if not discrete and lam.real < -tol * max(1.0, abs(lam)):
             continue  # stable mode: no condition
         W = np.hstack([A - lam * np.eye(n), M])
         smin = np.linalg.svd(W, compute_uv=False)[-1] if W.shape[0] <= W.shape[1] else 0.0
         if smin <= tol * scale:
             raise NotStabilizableError(
-                f"{what}: the mode at eigenvalue {lam:.6g} (Re >= 0) is {fix} "
+                f"{what}: the mode at eigenvalue {lam:.6g} ({region}) is {fix} "
                 f"(PBH: smallest singular value {smin:.3g} <= {tol:.1e} x {scale:.3g}); no stabilizing "
                 "controller exists. Check that unstable poles of P_n are not cancelled in P_id P_n^-1, "
                 "or use stable weights."
             )
 
 
-def check_stabilizable(A, B, *, tol: float = PBH_TOL) -> None:
-    """PBH test: ``rank [A - lam I, B] = n`` for every eigenvalue ``lam`` of ``A`` with ``Re lam >= 0``.
+def check_stabilizable(A, B, *, tol: float = PBH_TOL, discrete: bool = False) -> None:
+    """PBH test: ``rank [A - lam I, B] = n`` for every eigenvalue ``lam`` of ``A`` with ``Re lam >= 0``
+    (``discrete=True``: with ``|lam| >= 1``).
 
     Raises
     ------
     NotStabilizableError
-        With the offending eigenvalue [rad/s].
+        With the offending eigenvalue [rad/s] (discrete: in the z-plane).
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
-    _pbh(A, B, tol, "(A, B2) is not stabilizable", "uncontrollable from u")
+    _pbh(A, B, tol, "(A, B2) is not stabilizable", "uncontrollable from u", discrete)
 
 
-def check_detectable(C, A, *, tol: float = PBH_TOL) -> None:
-    """PBH test: ``rank [A - lam I; C] = n`` for every eigenvalue with ``Re lam >= 0``.
+def check_detectable(C, A, *, tol: float = PBH_TOL, discrete: bool = False) -> None:
+    """PBH test: ``rank [A - lam I; C] = n`` for every eigenvalue with ``Re lam >= 0``
+    (``discrete=True``: with ``|lam| >= 1``).
 
     Raises
     ------
     NotStabilizableError
-        With the offending eigenvalue [rad/s].
+        With the offending eigenvalue [rad/s] (discrete: in the z-plane).
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     C = np.asarray(C, dtype=float).reshape(-1, A.shape[0])
-    _pbh(A.T, C.T, tol, "(C2, A) is not detectable", "unobservable from y")
+    _pbh(A.T, C.T, tol, "(C2, A) is not detectable", "unobservable from y", discrete)
 
 
 def _cancel(zeros: np.ndarray, poles: np.ndarray, rtol: float):
@@ -369,6 +420,59 @@ def _siso_mats(sys, name):
     return _mat(r.A, n, n), _mat(r.B, n, 1), _mat(r.C, 1, n), _mat(r.D, 1, 1)
 
 
+def _is_static(sys) -> bool:
+    if isinstance(sys, (int, float, np.floating, np.integer)):
+        return True
+    if isinstance(sys, control.StateSpace):
+        return sys.nstates == 0
+    if isinstance(sys, control.TransferFunction) and sys.ninputs == 1 and sys.noutputs == 1:
+        _num, den = tf_coefficients(sys)
+        return len(den) <= 1
+    return False
+
+
+def _common_timebase(models) -> float | bool | None:
+    """The one discrete ``dt`` of ``models`` (``(name, model)`` pairs), or ``None`` if continuous.
+
+    Static gains (numbers, models without states) fit any time base. Every other model must be
+    continuous, or discrete with the same ``dt`` (``True`` matches only ``True``; ``dt=None``,
+    python-control's unspecified time base, fits any).
+
+    Raises
+    ------
+    InvalidParameterError
+        Two models with dynamics on different time bases (both are named).
+    """
+    lti = [(nm, m) for nm, m in models if isinstance(m, (control.StateSpace, control.TransferFunction))]
+    dyn = [(nm, m.dt) for nm, m in lti if m.dt is not None and not _is_static(m)]
+    for (n1, d1), (n2, d2) in zip(dyn, dyn[1:], strict=False):
+        if not _same_timebase(d1, d2):
+            raise InvalidParameterError(
+                f"{n1} has dt={d1!r} but {n2} has dt={d2!r}: every model of eq. (12) must be on the same "
+                "time base; discretize the weights at the plant's sample time (e.g. "
+                "control.sample_system(W, dt, method='tustin', prewarp_frequency=...))"
+            )
+    if dyn:
+        return None if _continuous_dt(dyn[0][1]) else dyn[0][1]
+    static_dt = [m.dt for _nm, m in lti if not _continuous_dt(m.dt)]
+    return static_dt[0] if static_dt else None
+
+
+def _siso_mats_any(sys, name):
+    """``(A, B, C, D)`` of a SISO model, continuous or discrete (or of a static gain).
+
+    Continuous models go to :func:`_siso_mats` unchanged. Discrete ones: a StateSpace is used
+    as given; a transfer function ``N(z)/D(z)`` is realized by
+    :func:`~dostudy.lti.realize.cascade_realization` as the same rational function (a
+    realization is algebraic: it does not depend on whether the variable is ``s`` or ``z``).
+    """
+    if isinstance(sys, control.StateSpace) and sys.dt not in (0, None):
+        sys = control.ss(sys.A, sys.B, sys.C, sys.D)  # same matrices; the time base is the plant's
+    elif isinstance(sys, control.TransferFunction) and sys.dt not in (0, None):
+        sys = control.tf(sys.num, sys.den)
+    return _siso_mats(sys, name)
+
+
 def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
     """The generalized plant of eq. (12) for the fictitious plant ``P`` and weights ``W1``, ``W2``.
 
@@ -379,12 +483,16 @@ def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
         C1  = [ 0  C_W1  0 ; 0  0  C_W2 ]   D11 = [ D_W1 ; 0 ]      D12 = [ -D_W1 ; -D_W2 ]
         C2  = [ C_p  0  0 ]                 D21 = D_p               D22 = 1 - D_p
 
+    Discrete time: the same formulas for a discrete-time ``P`` and weights (``dt > 0`` or
+    ``True``), e.g. a ZOH model of ``P`` and Tustin weights; the result has their ``dt``.
+
     Parameters
     ----------
     P : control.TransferFunction or control.StateSpace
         Proper SISO fictitious plant ``P_id P_n^-1`` (a StateSpace is used as given).
+        Continuous-time, or discrete-time with the weights on the same ``dt``.
     W1, W2 : control.TransferFunction or control.StateSpace or float
-        Proper SISO weights of any order (0 = static gain).
+        Proper SISO weights of any order (0 = static gain; a static gain fits any time base).
     Wn : control.TransferFunction or control.StateSpace or float, optional
         Sensor-noise weight (an extension, not in the paper): a second exogenous input ``n``
         enters the measurement as ``y = P (w - u_Q) + u_Q + Wn n``.  The paper's problem has
@@ -404,6 +512,9 @@ def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
     ------
     NotSISOError, ImproperModelError, InvalidParameterError
         A model is not SISO, improper, or contains NaN/inf.
+    InvalidParameterError
+        Models with dynamics on different time bases (continuous and discrete, or two sample
+        times): the message names both.
 
     Examples
     --------
@@ -415,9 +526,13 @@ def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
     >>> G.sys.nstates, G.sys.input_labels, G.sys.output_labels  # O(P) + O(W1) + O(W2) states
     (6, ['w', 'u_Q'], ['z1', 'z2', 'y'])
     """
-    Ap, Bp, Cp, Dp = _siso_mats(P, "P")
-    A1, B1w, C1w, D1w = _siso_mats(W1, "W1")
-    A2, B2w, C2w, D2w = _siso_mats(W2, "W2")
+    dt = _common_timebase((("P", P), ("W1", W1), ("W2", W2), ("Wn", Wn)))
+    # discrete time: the same formulas (eqs. 6-12 hold for z as for s), on the models' own dt
+    mats = _siso_mats_any
+    tb = {} if dt is None else {"dt": dt}
+    Ap, Bp, Cp, Dp = mats(P, "P")
+    A1, B1w, C1w, D1w = mats(W1, "W1")
+    A2, B2w, C2w, D2w = mats(W2, "W2")
     npn, n1, n2 = Ap.shape[0], A1.shape[0], A2.shape[0]
     n = npn + n1 + n2
     A = scipy.linalg.block_diag(Ap, A1, A2) if n else np.zeros((0, 0))
@@ -441,11 +556,11 @@ def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
     states += [f"xW2[{i}]" for i in range(n2)]
     if Wn is None:
         sys = control.ss(
-            A, Bm, Cm, Dm, inputs=["w", "u_Q"], outputs=["z1", "z2", "y"], states=states, name="eq12"
+            A, Bm, Cm, Dm, inputs=["w", "u_Q"], outputs=["z1", "z2", "y"], states=states, name="eq12", **tb
         )
         return GeneralizedPlant(sys, nw=1, nu=1, nz=2, ny=1)
     # the noise input n goes through the states of Wn into y only (column between w and u_Q)
-    An, Bn, Cn, Dn = _siso_mats(Wn, "Wn")
+    An, Bn, Cn, Dn = mats(Wn, "Wn")
     nn = An.shape[0]
     A = scipy.linalg.block_diag(A, An) if n + nn else np.zeros((0, 0))
     Bm = np.block([[Bw, np.zeros((n, 1)), Bu], [np.zeros((nn, 1)), Bn, np.zeros((nn, 1))]])
@@ -453,7 +568,8 @@ def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
     Dm = np.block([[D11, np.zeros((2, 1)), D12], [D21, Dn, np.array([[D22.item()]])]])
     states += [f"xWn[{i}]" for i in range(nn)]
     sys = control.ss(
-        A, Bm, Cm, Dm, inputs=["w", "n", "u_Q"], outputs=["z1", "z2", "y"], states=states, name="eq12_noise"
+        A, Bm, Cm, Dm, inputs=["w", "n", "u_Q"], outputs=["z1", "z2", "y"], states=states, name="eq12_noise",
+        **tb,
     )
     return GeneralizedPlant(sys, nw=2, nu=1, nz=2, ny=1)
 

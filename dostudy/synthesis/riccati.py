@@ -79,8 +79,12 @@ def _require_slycot():
 # --------------------------------------------------------------------------------------
 # plant handling
 # --------------------------------------------------------------------------------------
-def _plant_ss(P, nmeas, ncon) -> tuple[control.StateSpace, int, int]:
-    """Accept a ``control.StateSpace`` or a ``GeneralizedPlant``; check the partition."""
+def _plant_ss(P, nmeas, ncon, *, discrete: bool | None = False) -> tuple[control.StateSpace, int, int]:
+    """Accept a ``control.StateSpace`` or a ``GeneralizedPlant``; check the partition.
+
+    ``discrete``: False (default) requires a continuous-time plant, True a discrete-time one
+    (``dt > 0`` or ``True``), None accepts both.
+    """
     sys = getattr(P, "sys", P)
     if hasattr(P, "ny") and hasattr(P, "nu"):
         nmeas = P.ny if nmeas is None else nmeas
@@ -94,8 +98,13 @@ def _plant_ss(P, nmeas, ncon) -> tuple[control.StateSpace, int, int]:
         sys = control.ss(sys)
     if not isinstance(sys, control.StateSpace):
         raise ModelError(f"expected a control.StateSpace or GeneralizedPlant, got {type(P).__name__}")
-    if sys.dt not in (0, None):
-        raise ModelError(f"the Riccati route handles continuous-time plants only (dt=0), got dt={sys.dt}")
+    if discrete is False and sys.dt not in (0, None):
+        raise ModelError(
+            f"the Riccati route handles continuous-time plants only (dt=0), got dt={sys.dt}; for a "
+            "discrete-time plant use dostudy.synthesis.riccati_discrete.riccati_hinfsyn_discrete (sb10dd)"
+        )
+    if discrete is True and sys.dt in (0, None):
+        raise ModelError(f"the discrete Riccati route needs a discrete-time plant (dt > 0), got dt={sys.dt}")
     if nmeas is None or ncon is None:
         raise InvalidParameterError("give nmeas and ncon (numbers of measurements and controls)")
     nmeas, ncon = int(nmeas), int(ncon)
@@ -156,7 +165,7 @@ def regularize(P, eps: float, nmeas: int | None = None, ncon: int | None = None,
     -------
     control.StateSpace or GeneralizedPlant
         The regularized plant (a ``GeneralizedPlant`` if ``P`` is one); measurements and
-        controls are still last.
+        controls are still last. A discrete-time plant stays discrete (same ``dt``).
 
     Raises
     ------
@@ -168,7 +177,7 @@ def regularize(P, eps: float, nmeas: int | None = None, ncon: int | None = None,
     for nm, opt in (("sensor", sensor), ("control_penalty", control_penalty)):
         if opt not in ("auto", True, False):
             raise InvalidParameterError(f"{nm} must be 'auto', True or False, got {opt!r}")
-    sys, ny, nu = _plant_ss(P, nmeas, ncon)
+    sys, ny, nu = _plant_ss(P, nmeas, ncon, discrete=None)
     A, B, C, D = _mats(sys)
     n = A.shape[0]
     nw, nz = B.shape[1] - nu, C.shape[0] - ny
@@ -195,10 +204,27 @@ def regularize(P, eps: float, nmeas: int | None = None, ncon: int | None = None,
         D_new[nz + kz:, nw:nw + kv] = eps * np.eye(ny)
     if kz:
         D_new[nz:nz + kz, nw + kv:] = eps * np.eye(nu)
-    out = control.ss(A, B_new, C_new, D_new)
+    if sys.dt in (0, None):
+        out = control.ss(A, B_new, C_new, D_new)
+    else:  # a discrete plant stays on its time base
+        out = control.ss(A, B_new, C_new, D_new, sys.dt)
     if isinstance(P, GeneralizedPlant):
         return GeneralizedPlant(out, nw + kv, nu, nz + kz, ny)
     return out
+
+
+def _check_regular(D, nu: int, ny: int, rank_tol: float, routine: str) -> None:
+    """Raise :class:`RiccatiError` unless ``D12`` has full column rank and ``D21`` full row rank."""
+    nw, nz = D.shape[1] - nu, D.shape[0] - ny
+    for name, M, k in (("D12", D[:nz, nw:], nu), ("D21", D[nz:, :nw], ny)):
+        s = np.linalg.svd(M, compute_uv=False) if M.size else np.zeros(0)
+        rank = int(np.sum(s > rank_tol * max(1.0, s[0]))) if s.size else 0
+        if rank < k:
+            raise RiccatiError(
+                f"{name} has rank {rank} < {k}: a singular H-infinity problem, outside the Riccati "
+                f"formulas ({routine} may hang on it); regularize it with regularize(P, eps, nmeas, ncon) "
+                "or use the LMI route"
+            )
 
 
 # --------------------------------------------------------------------------------------
@@ -257,52 +283,64 @@ def _solve_child(A, B, C, D, nmeas, ncon, gamma, search, freq_scale, rtol, verif
     elif gamma is not None:  # suboptimal controller at the given level
         chosen = attempt(gamma, 4)
     else:  # verified bisection on gamma (job=4 at each level)
-        lo, hi, g = 0.0, None, 1.0
-        while hi is None and g <= gamma_max:
-            rec = attempt(g, 4)
-            if rec is not None and rec["stable"] and rec["ver"] <= g * (1 + verify_rtol):
-                hi = g
-            else:
-                lo, g = g, 4.0 * g
-        if hi is None:
-            return {"error": f"no verified controller for gamma up to {gamma_max:g}; last: {last_error}",
-                    "calls": calls}
-        while hi - lo > rtol * hi:
-            g = 0.5 * (lo + hi)
-            rec = attempt(g, 4)
-            if rec is not None and rec["stable"] and rec["ver"] <= g * (1 + verify_rtol):
-                hi = g
-            else:
-                lo = g
-        chosen = best
-        chosen = dict(chosen, gamma_reported=hi)
+        chosen = _verified_bisection(lambda g: attempt(g, 4), lambda: best, rtol, verify_rtol, gamma_max)
+        if "error" in chosen:
+            return dict(chosen, error=chosen["error"] + last_error, calls=calls)
     solve_time = time.perf_counter() - t0
     if chosen is None:
         return {"error": last_error or "sb10ad returned no controller", "calls": calls}
     return dict(chosen, calls=calls, solve_time=solve_time)
 
 
-def _child_entry(conn, args):
+def _verified_bisection(attempt, best, rtol, verify_rtol, gamma_max) -> dict:
+    """Verified bisection on gamma (runs in the child): the level of least accepted gamma.
+
+    ``attempt(g)`` computes and verifies the central controller at ``g`` (a record dict, or
+    ``None`` when the solver failed); a level is accepted when its record is stable with verified
+    norm ``<= g (1 + verify_rtol)``. Levels ``1, 4, 16, ...`` bracket the optimum, then the bracket
+    is halved until its relative width is ``<= rtol``. Returns ``best()`` (the stable record of
+    least verified norm) with ``gamma_reported`` = the least accepted level, or ``{"error": ...}``.
+    """
+    lo, hi, g = 0.0, None, 1.0
+    while hi is None and g <= gamma_max:
+        rec = attempt(g)
+        if rec is not None and rec["stable"] and rec["ver"] <= g * (1 + verify_rtol):
+            hi = g
+        else:
+            lo, g = g, 4.0 * g
+    if hi is None:
+        return {"error": f"no verified controller for gamma up to {gamma_max:g}; last: "}
+    while hi - lo > rtol * hi:
+        g = 0.5 * (lo + hi)
+        rec = attempt(g)
+        if rec is not None and rec["stable"] and rec["ver"] <= g * (1 + verify_rtol):
+            hi = g
+        else:
+            lo = g
+    return dict(best(), gamma_reported=hi)
+
+
+def _child_entry(conn, args, target=None):
     try:
-        conn.send(("ok", _solve_child(*args)))
+        conn.send(("ok", (_solve_child if target is None else target)(*args)))
     except BaseException as exc:  # report everything to the parent
         conn.send(("exc", f"{type(exc).__name__}: {exc}"))
     finally:
         conn.close()
 
 
-def _run_guarded(args, timeout):
-    """Run :func:`_solve_child` in a forked process; kill it after ``timeout`` [s]."""
+def _run_guarded(args, timeout, *, target=None, routine: str = "sb10ad"):
+    """Run :func:`_solve_child` (or ``target``) in a forked process; kill it after ``timeout`` [s]."""
     methods = mp.get_all_start_methods()
     ctx = mp.get_context("fork" if "fork" in methods else "spawn")
     parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child_entry, args=(child, args), daemon=True)
+    proc = ctx.Process(target=_child_entry, args=(child, args, target), daemon=True)
     proc.start()
     child.close()
     try:
         if not parent.poll(timeout):
             raise RiccatiTimeoutError(
-                f"slycot sb10ad did not return within {timeout:g} s (it can hang on an ill-posed plant, "
+                f"slycot {routine} did not return within {timeout:g} s (it can hang on an ill-posed plant, "
                 "e.g. rank-deficient D12 or D21): regularize the plant (regularize(P, eps)) or raise timeout"
             )
         try:
@@ -457,16 +495,7 @@ def riccati_hinfsyn(
     t0 = time.perf_counter()
     A, B, C, D = _mats(sys)
     if check_rank:
-        nw, nz = B.shape[1] - nu, C.shape[0] - ny
-        for name, M, k in (("D12", D[:nz, nw:], nu), ("D21", D[nz:, :nw], ny)):
-            s = np.linalg.svd(M, compute_uv=False) if M.size else np.zeros(0)
-            rank = int(np.sum(s > rank_tol * max(1.0, s[0]))) if s.size else 0
-            if rank < k:
-                raise RiccatiError(
-                    f"{name} has rank {rank} < {k}: a singular H-infinity problem, outside the Riccati "
-                    "formulas (sb10ad may hang on it); regularize it with regularize(P, eps, nmeas, ncon) "
-                    "or use the LMI route"
-                )
+        _check_regular(D, nu, ny, rank_tol, "sb10ad")
     D22 = D[-ny:, -nu:].copy()
     shifted = bool(loop_shift and np.any(D22))
     Dsyn = D.copy()

@@ -87,7 +87,7 @@ def partition(P, nmeas: int | None = None, ncon: int | None = None,
     InvalidParameterError
         A StateSpace without ``nmeas`` / ``ncon``.
     ModelError
-        ``P`` is neither.
+        ``P`` is neither, or is discrete-time (the discrete LMI route is not implemented yet).
     NotStabilizableError
         ``(A, B2)`` not stabilizable or ``(C2, A)`` not detectable.
     """
@@ -99,6 +99,11 @@ def partition(P, nmeas: int | None = None, ncon: int | None = None,
         G = GeneralizedPlant.from_ss(P, nmeas=nmeas, ncon=ncon)
     else:
         raise ModelError(f"P must be a GeneralizedPlant or control.StateSpace, got {type(P).__name__}")
+    if G.is_discrete:
+        raise ModelError(
+            f"the LMI route handles continuous-time plants only (dt=0), got dt={G.dt!r}: the discrete LMI "
+            "route is not implemented yet; use dostudy.synthesis.hinfsyn (discrete Riccati, sb10dd)"
+        )
     if options is None or options.check_assumptions:
         G.check_assumptions()
     return G
