@@ -243,6 +243,8 @@ def robustness_map_figure(
         if not last_in_column:
             ax.set_xlabel("")
             ax.tick_params(labelbottom=False)
+        else:  # shared x axes hide the labels of every row but the last: show them here
+            ax.tick_params(labelbottom=True)
         if k % cols:
             ax.set_ylabel("")
             ax.tick_params(labelleft=False)

@@ -223,3 +223,7 @@ def test_grid_layout_puts_five_designs_in_two_rows():
     assert len(panels) == 5  # the sixth cell of the 2 x 3 grid is removed
     rows = {round(ax.get_position().y0, 3) for ax in panels}
     assert len(rows) == 2
+    fig.canvas.draw()
+    # the third panel has no panel below it: its frequency ticks are labelled
+    assert any(t.get_text() for t in panels[2].get_xticklabels())
+    assert not any(t.get_text() for t in panels[0].get_xticklabels())
