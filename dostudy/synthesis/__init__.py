@@ -13,6 +13,8 @@
 Imports :mod:`dostudy.lti` and :mod:`dostudy.models`.
 """
 
+import importlib
+
 from .design import QDesign, Theorem1Check, closed_loop_maps, design_q, theorem1_check
 from .hinfsyn import SynthesisResult, hinfsyn
 from .lmi import HinfSynResult, hinfsyn_lmi
@@ -42,9 +44,13 @@ __all__ = [
 
 
 def __getattr__(name):
+    # dunder lookups (doctest's __wrapped__, copy's __deepcopy__, ...) never mean a Riccati name,
+    # and answering them by importing would recurse through the import machinery
+    if name.startswith("__"):
+        raise AttributeError(f"module 'dostudy.synthesis' has no attribute {name!r}")
     # optional Riccati reference (absent or failing import is not fatal)
     try:
-        from . import riccati as _riccati
+        _riccati = importlib.import_module(f"{__name__}.riccati")
     except Exception as exc:  # noqa: BLE001 - an optional module may fail for any reason
         raise AttributeError(
             f"dostudy.synthesis has no attribute {name!r} (riccati unavailable: {exc})"
@@ -53,7 +59,9 @@ def __getattr__(name):
         return _riccati
     if hasattr(_riccati, name):
         return getattr(_riccati, name)
-    from . import riccati_discrete as _riccati_discrete
+    # import_module, not "from . import": the latter asks this __getattr__ for the submodule
+    # first and recursed while the submodule was not yet an attribute
+    _riccati_discrete = importlib.import_module(f"{__name__}.riccati_discrete")
 
     if name == "riccati_discrete":
         return _riccati_discrete
