@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import integrate, optimize, signal
+from scipy import integrate, linalg, optimize, signal
 
 from ... import simulation
 from ...do.metric import nyquist_metrics
@@ -21,6 +21,7 @@ from ...lti.convert import as_ss
 from ...lti.freqresp import freqresp
 from ...lti.margins import loop_margins
 from ...lti.realize import diagonal_balance
+from ...validation import check_positive
 from .config import CONFIG
 from .interpretation import INTERPRETATION_OPTIONS
 from .pipeline import (
@@ -38,6 +39,7 @@ __all__ = [
     "frequency_responses",
     "loop_metrics",
     "welch_psd",
+    "stationary_variance",
     "accumulated_pes",
     "PESResult",
     "pes_comparison",
@@ -349,6 +351,49 @@ def _analytic_variance(sys, fs_hz: float, kind: str, n: int = 200_000) -> float:
         h[k : k + step] = simulation._dfreq(A, B, C, D, z[k : k + step])
     S = 2.0 / fs_hz * simulation.disturbance_shape(f, kind)
     return float(integrate.trapezoid(np.abs(h) ** 2 * S, f))
+
+
+def stationary_variance(sys, fs_hz: float = CONFIG.fs_hz) -> float:
+    """Stationary variance of the sampled output for a unit-variance white input held over each sample.
+
+    The exact zero-order-hold discretization ``(A_d, B_d, C_d, D_d)`` at ``fs_hz``
+    (:func:`dostudy.simulation.discretize`, after a diagonal balance) gives the squared
+    discrete H2 norm from the discrete Lyapunov equation
+    ``X = A_d X A_d^T + B_d B_d^T``, ``var = C_d X C_d^T + D_d D_d^T``.  This is the study's
+    analytic PES for a white disturbance (the integral
+    ``int_0^{fs/2} |H(e^{j 2 pi f/fs})|^2 (2/fs) df`` that the Figure-11 cross-check of
+    :func:`~.analyses.pes_comparison` evaluates by quadrature), computed without quadrature.
+
+    Parameters
+    ----------
+    sys : LTI
+        Stable continuous-time SISO system (e.g. ``d -> y`` of a servo loop).
+    fs_hz : float
+        Sampling rate [Hz] of the held white disturbance.
+
+    Returns
+    -------
+    float
+        Variance [output unit^2] per unit input variance (``inf`` if the discretized system is
+        not stable).
+
+    Examples
+    --------
+    >>> import control, math
+    >>> v = stationary_variance(control.tf([1.0], [1.0, 1.0]), fs_hz=1.0)
+    >>> round(v, 9), round(math.tanh(0.5), 9)  # (1 - e^-1)^2 / (1 - e^-2) = tanh(1/2)
+    (0.462117157, 0.462117157)
+    """
+    fs = check_positive("fs_hz", fs_hz)
+    s = as_ss(sys, "sys", siso=True)
+    if s.nstates == 0:
+        return float(np.asarray(s.D, dtype=float)[0, 0] ** 2)
+    d = simulation.discretize(diagonal_balance(s), fs, hold="zoh")
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
+    if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
+        return math.inf
+    X = linalg.solve_discrete_lyapunov(A, B @ B.T)
+    return float((C @ X @ C.T + D @ D.T)[0, 0])
 
 
 def fig9_time_responses(

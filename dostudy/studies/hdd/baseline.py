@@ -39,15 +39,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-import scipy.linalg
 from scipy import optimize
 
-from ... import simulation
 from ...do.conventional import Q_FAMILIES, conventional_do
 from ...do.metric import nyquist_metrics
 from ...errors import InvalidParameterError, OptimizationError
-from ...lti.convert import as_ss
-from ...lti.realize import diagonal_balance
 from ...servo.limits import conventional_do_stability_limit
 from ...servo.loop import STRUCTURES, ServoLoop, servo_loop
 from ...validation import check_positive
@@ -336,14 +332,11 @@ def _pes_variance(sys, fs_hz: float, disturbance: str) -> float:
     solution of the same discretization (some 500 times faster than the 200 000-point
     quadrature, equal to it within 1e-12 relative; tested); other spectra use the quadrature.
     """
-    if disturbance != "white":
-        from .analyses import _analytic_variance
+    from .analyses import _analytic_variance, stationary_variance
 
+    if disturbance != "white":
         return _analytic_variance(sys, fs_hz, disturbance)
-    d = simulation.discretize(diagonal_balance(as_ss(sys)), fs_hz)
-    A, B, Cd, D = (np.asarray(x, dtype=float) for x in (d.A, d.B, d.C, d.D))
-    P = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
-    return float((Cd @ P @ Cd.T + D @ D.T).item())
+    return stationary_variance(sys, fs_hz)
 
 
 def _pes_pct(v_new: float, v_ref: float, accumulation: str) -> float:

@@ -10,8 +10,8 @@ and judged:
 * internal stability of the whole interconnection (:attr:`ServoLoop.stable`, every state);
 * ``r1`` [-], gain margin [dB] and phase margin [deg] of the total open loop ``L_total``
   (:func:`dostudy.do.metric.nyquist_metrics`, the study's one margin engine);
-* the PES variance for a white disturbance (:func:`stationary_variance`), and its change
-  against the no-DO loop *on the same perturbed plant*.
+* the PES variance for a white disturbance (:func:`~.analyses.stationary_variance`, the study's
+  one exact PES), and its change against the no-DO loop *on the same perturbed plant*.
 
 Unstable points carry explicit sentinels, never NaN (see :data:`UNSTABLE_SENTINELS` and
 :data:`STATUS`).  Frequencies are in [Hz] at this level.
@@ -26,18 +26,15 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import linalg
 
-from ... import simulation
 from ...do.metric import nyquist_metrics
 from ...do.observer import DisturbanceObserver
 from ...errors import InvalidParameterError
-from ...lti.convert import as_ss
-from ...lti.realize import diagonal_balance
 from ...models.hdd import hdd_models
 from ...models.params import HDDParameters, load_hdd_parameters
 from ...servo.loop import STRUCTURES, ServoLoop, servo_loop
 from ...validation import check_int, check_positive
+from .analyses import stationary_variance
 from .config import CONFIG
 from .pipeline import Study
 
@@ -176,49 +173,6 @@ def perturbed_parameters(
     return dataclasses.replace(
         params, resonance_frequency_hz=params.resonance_frequency_hz * fs, damping_ratio=zeta
     )
-
-
-def stationary_variance(sys, fs_hz: float = CONFIG.fs_hz) -> float:
-    """Stationary variance of the sampled output for a unit-variance white input held over each sample.
-
-    The exact zero-order-hold discretization ``(A_d, B_d, C_d, D_d)`` at ``fs_hz``
-    (:func:`dostudy.simulation.discretize`, after a diagonal balance) gives the squared
-    discrete H2 norm from the discrete Lyapunov equation
-    ``X = A_d X A_d^T + B_d B_d^T``, ``var = C_d X C_d^T + D_d D_d^T``.  This is the study's
-    analytic PES for a white disturbance (the integral
-    ``int_0^{fs/2} |H(e^{j 2 pi f/fs})|^2 (2/fs) df`` that the Figure-11 cross-check of
-    :func:`~.analyses.pes_comparison` evaluates by quadrature), computed without quadrature.
-
-    Parameters
-    ----------
-    sys : LTI
-        Stable continuous-time SISO system (e.g. ``d -> y`` of a servo loop).
-    fs_hz : float
-        Sampling rate [Hz] of the held white disturbance.
-
-    Returns
-    -------
-    float
-        Variance [output unit^2] per unit input variance (``inf`` if the discretized system is
-        not stable).
-
-    Examples
-    --------
-    >>> import control, math
-    >>> v = stationary_variance(control.tf([1.0], [1.0, 1.0]), fs_hz=1.0)
-    >>> round(v, 9), round(math.tanh(0.5), 9)  # (1 - e^-1)^2 / (1 - e^-2) = tanh(1/2)
-    (0.462117157, 0.462117157)
-    """
-    fs = check_positive("fs_hz", fs_hz)
-    s = as_ss(sys, "sys", siso=True)
-    if s.nstates == 0:
-        return float(np.asarray(s.D, dtype=float)[0, 0] ** 2)
-    d = simulation.discretize(diagonal_balance(s), fs, hold="zoh")
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
-    if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
-        return math.inf
-    X = linalg.solve_discrete_lyapunov(A, B @ B.T)
-    return float((C @ X @ C.T + D @ D.T)[0, 0])
 
 
 @dataclass(frozen=True)
