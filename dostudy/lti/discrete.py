@@ -57,7 +57,7 @@ import scipy.linalg
 import scipy.optimize
 
 from ..errors import InvalidParameterError, ModelError
-from .hinfnorm import HinfNormResult, hinf_norm_details
+from .hinfnorm import HinfNormResult, check_norm_options, hinf_norm_details
 from .realize import balance_arrays
 
 __all__ = [
@@ -342,12 +342,7 @@ def hinf_norm_discrete_details(
     method: str = "auto",
 ) -> DiscreteHinfNormResult:
     """As :func:`hinf_norm_discrete`, returning a :class:`DiscreteHinfNormResult`."""
-    if not (0.0 < rtol < 0.1):
-        raise InvalidParameterError(f"rtol must be in (0, 0.1), got {rtol!r}")
-    if not (0.0 < imag_tol < 1e-2):
-        raise InvalidParameterError(f"imag_tol must be in (0, 1e-2), got {imag_tol!r}")
-    if max_iter < 1 or n_grid < 0:
-        raise InvalidParameterError("max_iter must be >= 1 and n_grid >= 0")
+    check_norm_options(rtol, imag_tol, max_iter, n_grid)
     if method not in METHODS:
         raise InvalidParameterError(f"method must be one of {METHODS}, got {method!r}")
     dt = sample_time(sys)

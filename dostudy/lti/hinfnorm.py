@@ -199,6 +199,16 @@ def hinf_norm(
     return res.norm
 
 
+def check_norm_options(rtol: float, imag_tol: float, max_iter: int, n_grid: int) -> None:
+    """Validate the options shared by the continuous and the discrete H-infinity norm."""
+    if not (0.0 < rtol < 0.1):
+        raise InvalidParameterError(f"rtol must be in (0, 0.1), got {rtol!r}")
+    if not (0.0 < imag_tol < 1e-2):
+        raise InvalidParameterError(f"imag_tol must be in (0, 1e-2), got {imag_tol!r}")
+    if max_iter < 1 or n_grid < 0:
+        raise InvalidParameterError("max_iter must be >= 1 and n_grid >= 0")
+
+
 def hinf_norm_details(
     sys, *, rtol: float = 1e-6, imag_tol: float = 1e-5, max_iter: int = 60, n_grid: int = 40
 ) -> HinfNormResult:
@@ -212,12 +222,7 @@ def hinf_norm_details(
         from .discrete import hinf_norm_discrete_details
 
         return hinf_norm_discrete_details(sys, rtol=rtol, imag_tol=imag_tol, max_iter=max_iter, n_grid=n_grid)
-    if not (0.0 < rtol < 0.1):
-        raise InvalidParameterError(f"rtol must be in (0, 0.1), got {rtol!r}")
-    if not (0.0 < imag_tol < 1e-2):
-        raise InvalidParameterError(f"imag_tol must be in (0, 1e-2), got {imag_tol!r}")
-    if max_iter < 1 or n_grid < 0:
-        raise InvalidParameterError("max_iter must be >= 1 and n_grid >= 0")
+    check_norm_options(rtol, imag_tol, max_iter, n_grid)
     sys = as_ss(sys, "sys")
     A = np.atleast_2d(np.asarray(sys.A, dtype=float)).reshape(sys.nstates, sys.nstates)
     B = np.asarray(sys.B, dtype=float).reshape(sys.nstates, sys.ninputs)
