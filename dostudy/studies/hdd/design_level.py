@@ -249,7 +249,7 @@ def design_level_table(gains=None):
 
     from ...do.metric import nyquist_metrics
     from ...servo.loop import servo_loop
-    from .analyses import _analytic_variance, band_covering, frequency_grid, improvement_bands, margins_hz
+    from .analyses import band_covering, frequency_grid, improvement_bands, margins_hz, stationary_variance
     from .pipeline import build_study, design_level_check, q_design_at, realizable_level, realize_proposed
 
     if gains is None:
@@ -258,7 +258,7 @@ def design_level_table(gains=None):
     m, C = base.models, base.outer.C
     none = base.loops["none"]
     f = frequency_grid(*CONFIG.band_grid_hz)
-    v_none = _analytic_variance(none.transfer("y"), CONFIG.fs_hz, "white")
+    v_none = stationary_variance(none.transfer("y"), CONFIG.fs_hz)
     noise_none = sensor_noise_response(none, m.P_id)
     chosen = realizable_level()
     rows = []
@@ -271,7 +271,7 @@ def design_level_table(gains=None):
         nz = sensor_noise_response(loop, m.P_id)
         band = band_covering(improvement_bands(none.transfer("u_Pin"), loop.transfer("u_Pin"), f),
                              *CONFIG.paper_S_band_hz)
-        v = _analytic_variance(loop.transfer("y"), CONFIG.fs_hz, "white")
+        v = stationary_variance(loop.transfer("y"), CONFIG.fs_hz)
         rows.append({
             "noise_gain": float(g),
             "chosen": float(g) == chosen,
