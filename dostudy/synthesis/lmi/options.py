@@ -21,6 +21,7 @@ from ..plant import GeneralizedPlant
 
 __all__ = [
     "LARGE_PROBLEM_STATES",
+    "BACKENDS",
     "SINGULAR_SUBOPTIMALITY",
     "REGULAR_SUBOPTIMALITY",
     "MODES",
@@ -41,6 +42,8 @@ REGULAR_SUBOPTIMALITY = 1e-5
 #: The synthesis modes.
 MODES = ("suboptimal", "fixed", "optimal")
 _DIRECT_SOLVE_METHODS = ("auto", "faer", "qdldl")
+#: The conic solvers of the LMIs.
+BACKENDS = ("auto", "clarabel", "structured")
 #: Clarabel iteration limit of every conic solve (the HDD solves take 30-60 iterations).
 _MAX_ITER = 400
 
@@ -134,6 +137,18 @@ class LmiOptions:
         (default): ``"qdldl"`` up to ``large_problem_states`` states, ``"faer"`` above.
     solver_threads : int
         Clarabel ``max_threads`` (for ``"faer"``).
+    backend : {"auto", "clarabel", "structured"}
+        Who solves the LMIs. ``"clarabel"``: Clarabel through cvxpy (the reference route; the
+        paper's HDD results are computed with it). ``"structured"``: this project's
+        structure-exploiting interior-point method (:mod:`.ipm`, :mod:`.structured`), which forms
+        the Newton system from Kronecker products of the congruence terms instead of treating
+        the LMIs as dense conic constraints, and designs in two solves (``X, Y``, then the
+        controller variables); not with mode ``"optimal"``. ``"auto"`` (default): ``"clarabel"``
+        up to ``large_problem_states`` states, ``"structured"`` above.
+    time_limit : float
+        Wall-time limit of one conic solve [s] (Clarabel's ``time_limit`` setting, or the
+        structured solver's), besides the iteration limit; the guarded child of
+        :func:`~dostudy.synthesis.hinfsyn` bounds the whole run.
     large_problem_states : int
         State count above which the size-dependent defaults above switch to their
         large-problem values (default :data:`LARGE_PROBLEM_STATES`). The cost of one
@@ -164,6 +179,8 @@ class LmiOptions:
     check_assumptions: bool = True
     direct_solve_method: str = "auto"
     solver_threads: int = 1
+    backend: str = "auto"
+    time_limit: float = 300.0
     large_problem_states: int = LARGE_PROBLEM_STATES
 
     def __post_init__(self) -> None:
@@ -201,6 +218,13 @@ class LmiOptions:
             raise InvalidParameterError(
                 f"direct_solve_method must be 'auto', 'faer' or 'qdldl', got {self.direct_solve_method!r}"
             )
+        if self.backend not in BACKENDS:
+            raise InvalidParameterError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
+        if self.backend == "structured" and mode == "optimal":
+            raise InvalidParameterError("mode 'optimal' needs backend 'clarabel' (the structured backend "
+                                        "designs in two solves and has no joint gamma minimization)")
+        if not (math.isfinite(self.time_limit) and self.time_limit > 0):
+            raise InvalidParameterError(f"time_limit must be finite and > 0 [s], got {self.time_limit!r}")
         if int(self.solver_threads) < 1:
             raise InvalidParameterError(f"solver_threads must be >= 1, got {self.solver_threads!r}")
         fs = self.frequency_scaling
@@ -256,6 +280,8 @@ class LmiOptions:
                 given[nm] = default
         if given["direct_solve_method"] == "auto":
             given["direct_solve_method"] = "faer" if large else "qdldl"
+        if given["backend"] == "auto":
+            given["backend"] = "structured" if large and given["mode"] != "optimal" else "clarabel"
         given["solver_threads"] = int(given["solver_threads"])
         return ResolvedLmiOptions(**given, regular=regular, large_problem=large)
 
@@ -285,6 +311,8 @@ class ResolvedLmiOptions(LmiOptions):
                                     "gamma_solver_tol") if getattr(self, nm) is None]
         if self.direct_solve_method == "auto":
             unresolved.append("direct_solve_method")
+        if self.backend == "auto":
+            unresolved.append("backend")
         if unresolved:
             raise InvalidParameterError(
                 f"resolved options need concrete values, got None/'auto' for {', '.join(unresolved)}; "
@@ -299,6 +327,7 @@ class ResolvedLmiOptions(LmiOptions):
             tol_feas=self.gamma_solver_tol, max_iter=_MAX_ITER,
             static_regularization_constant=self.kkt_regularization,
             direct_solve_method=self.direct_solve_method, max_threads=self.solver_threads,
+            time_limit=self.time_limit,
         ))
 
     @property
@@ -308,7 +337,7 @@ class ResolvedLmiOptions(LmiOptions):
         return MappingProxyType(dict(
             tol_gap_abs=self.solver_tol, tol_gap_rel=self.solver_tol, tol_feas=self.solver_tol,
             max_iter=_MAX_ITER, direct_solve_method=self.direct_solve_method,
-            max_threads=self.solver_threads,
+            max_threads=self.solver_threads, time_limit=self.time_limit,
         ))
 
 

@@ -45,6 +45,7 @@ from .lmis import (
 )
 from .options import LmiOptions, ResolvedLmiOptions
 from .result import Conditioning, GammaStep, readonly_array, readonly_mapping
+from .structured import gramian_balanced, structured_design, structured_min_gamma
 
 __all__ = [
     "partition",
@@ -202,6 +203,13 @@ def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimiza
     if options.mode != "suboptimal":
         return GammaMinimization(math.nan, S, None, 0.0)
     gopts = options.gamma_solver_options
+    structured = options.backend == "structured"
+    solve_min = structured_min_gamma if structured else solve_projected_min_gamma
+    if structured:
+        # the structured solver's Schur complement is only as well conditioned as X and Y: start
+        # from coordinates balancing the plant's gramians (stable A), the proxy of the balanced
+        # (X, Y) that the re-solves below would find
+        S = gramian_balanced(S)
     solve_time = 0.0
     hist: list[GammaStep] = []
     best = math.inf
@@ -209,7 +217,13 @@ def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimiza
         Sk = S.scale_z(k)
         best_S = cur = Sk
         for it in range(options.rebalance_iterations + 1):
-            out, g, Xv, Yv = solve_projected_min_gamma(cur, 0.0, gopts)
+            if structured:
+                # with the design's coupling margin and strictness: the design solves then reuse
+                # this (X, Y) (gamma_opt is the least level with that margin, an upper bound)
+                out, g, Xv, Yv = solve_min(cur, options.strictness, gopts,
+                                           coupling_margin=options.coupling_margin)
+            else:
+                out, g, Xv, Yv = solve_min(cur, 0.0, gopts)
             st = out.solve_time
             solve_time += st if math.isfinite(st) else 0.0
             hist.append(GammaStep(out.status, g * k, k, out.iterations, readonly_mapping(out.options),
@@ -322,6 +336,9 @@ def design_solve(S: ScaledPlant, gamma_design: float, coupling_margin: float, op
     if options.mode == "optimal":
         out, v = solve_change_of_variables(S, None, options.coupling_margin, options.strictness,
                                            options.gamma_solver_options, minimize_gamma=True)
+    elif options.backend == "structured":
+        out, v = structured_design(S, gamma_design / k, coupling_margin, options.strictness,
+                                   options.design_solver_options)
     else:
         out, v = solve_change_of_variables(S, gamma_design / k, coupling_margin, options.strictness,
                                            options.design_solver_options)
