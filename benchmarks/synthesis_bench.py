@@ -23,6 +23,11 @@ forked child with a timeout, its time measured inside the child (fork excluded);
 methods are guarded by :mod:`dostudy.synthesis.riccati` itself (their time includes its fork).
 Failures (exceptions, timeouts, ``None`` results, unstable loops) are recorded as rows.
 
+The entry-point table (issue 9, item 5) also has the NSS HDD benchmark's synthesis problem
+(:func:`nss_problem`: 16 states, regular) and two of its perturbed plants (:data:`NSS_PERTURBED`),
+the random plants of :data:`ENTRY_RANDOM_SIZES` states, the discrete NSS problem at both rates,
+``method="lmi"`` on the discrete cases, and dkpy's two synthesizers on the continuous cases.
+
 The entry point :func:`dostudy.synthesis.hinfsyn` (issue 9, item 1) has its own section
 (:func:`run_entry_point_benchmark`, also run by the full benchmark; ``--entry-point`` runs it
 alone): ``method="auto"``, ``"riccati"`` and ``"lmi"`` on the HDD problem (eq. 12, singular) and
@@ -33,8 +38,7 @@ process around the whole call (its forked children included). It writes
 
 Discrete-time rows (issue 9, item 4): the same HDD problems at 26.4 kHz (the NSS HDD benchmark's
 sample time, 37.88 us) and at 50 kHz (:func:`hdd_discrete`: ``P`` by ZOH, the weights by Tustin
-with the prewarping rule of :func:`tustin_weight`), ``method="auto"`` and ``"riccati"`` (the
-discrete LMI route is not implemented yet); the best known gamma is the optimum of the same
+with the prewarping rule of :func:`tustin_weight`), ``method="auto"`` and ``"riccati"`` and ``"lmi"``; the best known gamma is the optimum of the same
 problem mapped to continuous time by the exact bilinear map (which preserves the H-infinity norm
 and stability) and solved by the continuous verified Riccati bisection (:func:`_cayley_reference`).
 The fastest controller pole is reported as ``|z|`` and as its equivalent continuous frequency
@@ -77,11 +81,17 @@ ENTRY_METHODS = ("auto", "riccati", "lmi")
 ENTRY_TARGET_TIME = 0.050
 BEST_KNOWN_HDD = 3.0858
 #: The methods of the discrete rows (``"lmi"`` raises: the discrete LMI route is not implemented yet).
-DISCRETE_ENTRY_METHODS = ("auto", "riccati")
+DISCRETE_ENTRY_METHODS = ("auto", "riccati", "lmi")
 #: The discrete rows: (label, sample time [s]); 37.88 us is the NSS HDD benchmark's (26.4 kHz).
 DISCRETE_RATES = (("26k4", 37.88e-6), ("50k", 20e-6))
 #: Issue 9 target of the discrete HDD problem at 26.4 kHz: ``method="auto"`` median time [s].
 DISCRETE_TARGET_TIME = 0.5
+#: Issue 9 targets of the NSS problem (16 states): median time [s] of ``"auto"`` and ``"lmi"``.
+NSS_TARGET_TIME = {"auto": 0.5, "lmi": 10.0}
+#: Issue 9 targets of the LMI route on the random plants: case -> time limit [s] (None: measured).
+LMI_SCALE_TARGETS = {"random48": 60.0, "random64": None}
+#: The random plants of the entry-point table (about this many states).
+ENTRY_RANDOM_SIZES = (6, 12, 24, 48, 64)
 #: The frequencies [Hz] the weights are prewarped at (:func:`tustin_weight`): Table 2's omega_B*
 #: (W1: 1 kHz, W2: 7 kHz) and the corner of the sensor-noise weight (20 kHz).
 PREWARP_HZ = {"W1": 1.0e3, "W2": 7.0e3, "Wn": 2.0e4}
@@ -165,6 +175,50 @@ def hdd_discrete_case(label: str, dt: float, noise: bool = False) -> Case:
     return Case(name, G.sys, G.ny, G.nu,
                 f"discrete eq. (12) at dt = {dt * 1e6:g} us ({1e-3 / dt:.1f} kHz): ZOH P, Tustin weights "
                 f"({prewarp})" + ("; + sensor noise Wn (regular)" if noise else "; D21 = 0 (singular)"))
+
+
+#: The two perturbed NSS plants of the benchmark rows (1-based model numbers of the v2 ``pert_idx``):
+#: model 2 = (a, b, c) = (1, 1, 2), the gains of the 3 and 5 kHz modes flipped and mode 3 +20 %;
+#: model 17 = (3, 3, 1), every resonance 2-5 % lower and modes 5-7 twice as damped.
+NSS_PERTURBED = (2, 17)
+
+
+def nss_problem(model: int = 1, dt: float | None = None):
+    """The NSS HDD benchmark's synthesis problem: eq. (12) for ``P = P_f / P_n`` (v2), Table 2 weights.
+
+    ``model`` is the 1-based perturbed model (1 = the full-order nominal ``P_f``); the fictitious
+    plant is of order 12 (the 90 Hz mode of ``P_n`` cancels) and bi-proper (``D_p`` about -1.71,
+    a regular problem), 16 states with the weights. With ``dt`` [s]: ``P`` by ZOH and the weights
+    by :func:`tustin_weight`, as :func:`hdd_discrete`. The benchmark's 10 us input delay is not part
+    of this synthesis problem (it belongs to the sampled-data loop).
+    """
+    from dostudy.models.nss import nss_plants
+
+    from dostudy.models import table2_weights
+    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+
+    pl = nss_plants(2)
+    if not 1 <= model <= len(pl.P_pert):
+        raise InvalidParameterError(f"model must be in 1..{len(pl.P_pert)}, got {model}")
+    P = fictitious_plant(pl.P_pert[model - 1], pl.P_n)
+    W1, W2 = table2_weights()
+    if dt is not None:
+        P = control.sample_system(P, dt, method="zoh")
+        W1, W2 = tustin_weight(W1, dt, PREWARP_HZ["W1"]), tustin_weight(W2, dt, PREWARP_HZ["W2"])
+    return generalized_plant(P, W1, W2)
+
+
+def nss_case(model: int = 1, label: str | None = None, dt: float | None = None) -> Case:
+    """:func:`nss_problem` as a case: ``nss`` (model 1), ``nss_m<model>``, discrete ``..._d<label>``."""
+    G = nss_problem(model, dt)
+    name = "nss" if model == 1 else f"nss_m{model}"
+    if dt is not None:
+        name += f"_d{label}"
+    how = "eq. (12), P = P_f / P_n of the NSS HDD benchmark v2"
+    how += ("" if model == 1 else f", perturbed model {model}") + ", Table 2 weights"
+    if dt is not None:
+        how += f"; discrete at dt = {dt * 1e6:g} us: ZOH P, Tustin weights"
+    return Case(name, G.sys, G.ny, G.nu, how)
 
 
 def _random_stable_mimo(rng: np.random.Generator, n: int, m: int) -> control.StateSpace:
@@ -344,7 +398,8 @@ def bench_case(case: Case, methods, repeats: int, timeout: float, log=print) -> 
             else:
                 g, stable = _verify(case, Kmats)
                 row.update(gamma_verified=g, stable=stable, status="ok" if stable else "unstable",
-                           controller_order=Kmats[0].shape[0])
+                           controller_order=Kmats[0].shape[0],
+                           fastest_controller_pole=_controller_poles(Kmats))
         rows.append(row)
         log(f"  {case.name:10s} {method:17s} t={row['median_time_s']:9.4f} s  "
             f"gamma_verified={row['gamma_verified']:.6g}  {row['status']} {row['note'][:70]}")
@@ -451,20 +506,31 @@ def _entry_reference(case: Case, log) -> tuple[float, str]:
         return math.nan, f"failed: {type(exc).__name__}"
 
 
+#: A warm-up call slower than this [s] counts as the one timed run (LMI at 48+ states: a minute each).
+SLOW_CALL_S = 5.0
+#: dkpy's two synthesizers, run on the continuous cases of the entry-point table (a peer).
+DKPY_METHODS = ("dkpy_lmi", "dkpy_bisection")
+
+
 def bench_entry_point(case: Case, repeats: int, timeout: float, log=print,
                       methods=ENTRY_METHODS) -> list[dict]:
-    """``hinfsyn(P, method=m)`` for each of ``methods``: a warm-up, then ``repeats`` timed calls."""
+    """``hinfsyn(P, method=m)`` for each of ``methods``: a warm-up, then ``repeats`` timed calls.
+
+    A warm-up slower than :data:`SLOW_CALL_S` is the one timed call (``runs = 1``). The plain
+    ``hinfsyn_lmi`` call of the "lmi reproduces hinfsyn_lmi" check runs on plants of at most 16
+    states only (a second minute-long solve at 48 states would say nothing new).
+    """
     from dostudy.synthesis import hinfsyn
     from dostudy.synthesis.lmi import hinfsyn_lmi
 
     rows = []
     lmi_direct = math.nan
-    if "lmi" in methods:
+    discrete = case.P.dt not in (0, None)
+    if "lmi" in methods and case.P.nstates <= 16:
         try:
-            lmi_direct = hinfsyn_lmi(case.P, case.nmeas, case.ncon).gamma
+            lmi_direct = hinfsyn_lmi(case.P, case.nmeas, case.ncon).gamma if not discrete else math.nan
         except Exception as exc:
             log(f"  hinfsyn_lmi on {case.name} failed: {type(exc).__name__}: {exc}")
-    discrete = case.P.dt not in (0, None)
     for method in methods:
         times, r, err = [], None, ""
         for k in range(repeats + 1):
@@ -476,8 +542,12 @@ def bench_entry_point(case: Case, repeats: int, timeout: float, log=print,
             except Exception as exc:
                 err = f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}"
                 break
+            elapsed = time.perf_counter() - t0
+            if k == 0 and elapsed > SLOW_CALL_S:
+                times.append(elapsed)
+                break
             if k:  # the first call is the warm-up
-                times.append(time.perf_counter() - t0)
+                times.append(elapsed)
         row = {"case": case.name, "n_states": case.P.nstates, "method": method, "runs": len(times),
                "median_time_s": statistics.median(times) if times else math.nan,
                "min_time_s": min(times) if times else math.nan, "route": "", "epsilon": None,
@@ -505,6 +575,29 @@ def bench_entry_point(case: Case, repeats: int, timeout: float, log=print,
     return rows
 
 
+def _controller_poles(Kmats) -> float:
+    A = Kmats[0]
+    return float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+
+
+def bench_dkpy(case: Case, repeats: int, timeout: float, log=print) -> list[dict]:
+    """dkpy's two synthesizers on ``case`` (guarded, :func:`bench_case`), as rows of the entry-point table."""
+    out = []
+    for r in bench_case(case, DKPY_METHODS, repeats, timeout, log):
+        row = {"case": case.name, "n_states": case.P.nstates, "method": r["method"], "runs": r["runs"],
+               "median_time_s": r["median_time_s"], "min_time_s": r["min_time_s"], "route": "dkpy",
+               "epsilon": None, "gamma_reported": r["gamma_reported"], "gamma_verified": r["gamma_verified"],
+               "gamma_recheck": r["gamma_verified"], "resolution": math.nan,
+               "fastest_controller_pole": r.get("fastest_controller_pole", math.nan),
+               "fastest_controller_pole_z": math.nan, "dt": 0.0, "spectral_radius": math.nan,
+               "stable": r["stable"], "lmi_direct_gamma": math.nan, "skipped": "",
+               "status": r["status"], "note": r["note"]}
+        if r["status"] not in ("ok", "unstable"):
+            row["route"] = ""
+        out.append(row)
+    return out
+
+
 def _entry_checks(rows: list[dict]) -> list[dict]:
     by = {(r["case"], r["method"]): r for r in rows}
     out = []
@@ -530,13 +623,55 @@ def _entry_checks(rows: list[dict]) -> list[dict]:
             add(case, f"auto median time <= {DISCRETE_TARGET_TIME:g} s, verified", d["stable"] and
                 d["median_time_s"] <= DISCRETE_TARGET_TIME, f"{1e3 * d['median_time_s']:.1f} ms, "
                 f"verified gamma {d['gamma_verified']:.7g}")
+    for case in [c for c in dict.fromkeys(r["case"] for r in rows) if c.startswith("nss")]:
+        ric = by.get((case, "riccati"))
+        g_ric = ric["gamma_verified"] if ric is not None and ric["stable"] else math.nan
+        limits = (("auto", NSS_TARGET_TIME["auto"]), ("lmi", NSS_TARGET_TIME["lmi"]))
+        if "_d" in case and not case.endswith("_d26k4"):
+            limits = ()  # the targets name 26.4 kHz; the 50 kHz rows are measured only
+        for method, limit in limits:
+            r = by.get((case, method))
+            if r is None:
+                continue
+            add(case, f"{method}: median time <= {limit:g} s", r["stable"] and r["median_time_s"] <= limit,
+                f"{r['median_time_s']:.3f} s" if r["runs"] else r["note"][:80])
+            if method != "riccati" and math.isfinite(g_ric) and r["stable"]:
+                rel = (r["gamma_verified"] - g_ric) / g_ric
+                add(case, f"{method}: verified gamma within 0.1 % of the Riccati route's", abs(rel) <= 1e-3,
+                    f"{r['gamma_verified']:.7g} vs {g_ric:.7g} ({100 * rel:+.4f} %)")
+    for (case, method), r in by.items():
+        if case.startswith("hdd") and case.endswith("_d26k4") and method == "lmi":
+            add(case, "lmi: median time <= 10 s, verified", r["stable"] and r["median_time_s"] <= 10,
+                f"{r['median_time_s']:.2f} s" if r["runs"] else r["note"][:80])
+    for case, limit in LMI_SCALE_TARGETS.items():
+        r = by.get((case, "lmi"))
+        if r is not None:
+            ok = None if limit is None else (r["stable"] and r["median_time_s"] < limit)
+            add(case, "lmi: " + ("measured" if limit is None else f"< {limit:g} s"), ok,
+                f"{r['median_time_s']:.1f} s, verified gamma {r['gamma_verified']:.7g}" if r["runs"]
+                else r["note"][:80])
+    # never slower than dkpy on a case both solve, never a worse verified gamma
+    for (case, method), r in by.items():
+        if method not in DKPY_METHODS or not r["stable"]:
+            continue
+        for ours in ("auto", "lmi"):
+            o = by.get((case, ours))
+            if o is None or not o["stable"]:
+                continue
+            add(case, f"{ours} faster than {method}", o["median_time_s"] <= r["median_time_s"],
+                f"{o['median_time_s']:.3f} s vs {r['median_time_s']:.3f} s")
+            add(case, f"{ours} verified gamma <= {method}'s",
+                o["gamma_verified"] <= r["gamma_verified"] * (1 + 1e-6),
+                f"{o['gamma_verified']:.7g} vs {r['gamma_verified']:.7g}")
     for (case, method), r in by.items():
         if r["dt"] and math.isfinite(r.get("best_gamma", math.nan)):
             rel = (r["gamma_verified"] - r["best_gamma"]) / r["best_gamma"]
             add(case, f"{method}: verified gamma within 0.1 % of the bilinear-map reference",
                 abs(rel) <= 1e-3, f"{r['gamma_verified']:.7g} ({100 * rel:+.4f} %)")
     for (case, method), r in by.items():
-        if method == "lmi":
+        if method in DKPY_METHODS:
+            continue
+        if method == "lmi" and not r["dt"] and r["n_states"] <= 16:
             d = r["lmi_direct_gamma"]
             ok = None if not math.isfinite(d) else abs(r["gamma_verified"] - d) <= 1e-9 * d
             add(case, "lmi reproduces hinfsyn_lmi's gamma", ok, f"{r['gamma_verified']:.10g} vs {d:.10g}")
@@ -547,7 +682,8 @@ def _entry_checks(rows: list[dict]) -> list[dict]:
 
 
 def run_entry_point_benchmark(repeats: int = 7, timeout: float = 180.0, out_dir: Path | None = OUT_DIR,
-                              log=None):
+                              log=None, random_sizes=ENTRY_RANDOM_SIZES, dkpy: bool = True,
+                              dkpy_timeout: float = 120.0):
     """The :func:`~dostudy.synthesis.hinfsyn` rows: ``(rows, checks, info)``, written to ``out_dir``.
 
     Continuous HDD and noise-aware HDD (methods :data:`ENTRY_METHODS`), then their discrete versions
@@ -558,14 +694,20 @@ def run_entry_point_benchmark(repeats: int = 7, timeout: float = 180.0, out_dir:
             print(msg, flush=True)
     t_all = time.perf_counter()
     rows, refs = [], {}
-    cases = [(hdd_case(), ENTRY_METHODS), (hdd_noise_case(), ENTRY_METHODS)]
+    cases = [(hdd_case(), ENTRY_METHODS), (hdd_noise_case(), ENTRY_METHODS), (nss_case(), ENTRY_METHODS)]
+    cases += [(nss_case(m), ENTRY_METHODS) for m in NSS_PERTURBED]
+    cases += [(random_case(n), ENTRY_METHODS) for n in random_sizes]
     cases += [(hdd_discrete_case(label, dt, noise), DISCRETE_ENTRY_METHODS)
               for label, dt in DISCRETE_RATES for noise in (False, True)]
+    cases += [(nss_case(1, label, dt), DISCRETE_ENTRY_METHODS) for label, dt in DISCRETE_RATES]
     for case, methods in cases:
         g_ref, how = _entry_reference(case, log)
         refs[case.name] = (g_ref, how, case.construction)
         log(f"case {case.name}: {case.P.nstates} states; best known {g_ref:.7g} ({how})")
         case_rows = bench_entry_point(case, repeats, timeout, log, methods)
+        if case.P.dt in (0, None) and dkpy:
+            big = case.P.nstates > 16
+            case_rows += bench_dkpy(case, 1 if big else 3, dkpy_timeout if big else timeout, log)
         best = min([g_ref] + [r["gamma_verified"] for r in case_rows if r["stable"]], default=math.nan)
         for r in case_rows:
             r["best_gamma"] = best
@@ -614,8 +756,11 @@ def _write_entry(rows, checks, info, out_dir: Path) -> None:
     lines += ["", "## Results", "",
               "Discrete cases (`_d26k4`: dt = 37.88 us, 26.4 kHz; `_d50k`: 20 us): the fastest controller "
               "pole is the pole `z` of largest equivalent continuous frequency `|ln z| / dt`, given with its "
-              "`|z|`; `method=\"lmi\"` is not run on them (the discrete LMI route is not implemented yet: it "
-              "raises).",
+              "`|z|`. `lmi` on plants above 16 states is the structured backend (`LmiOptions.backend` "
+              "`\"auto\"`), Clarabel below. dkpy's `HinfSynLmi` and `HinfSynLmiBisection` (default settings) "
+              "run on the continuous cases, guarded by a timeout (3 runs, 1 above 16 states); their pole is "
+              "the largest `|pole|` of the controller. A call slower than "
+              f"{SLOW_CALL_S:g} s is timed once (runs = 1).",
               "",
               "| case | method | route | median time [ms] | verified gamma | gap to best "
               "| fastest controller pole [rad/s] | its \\|z\\| | eps | resolution |",
@@ -748,6 +893,9 @@ def main(argv=None) -> int:
                     help="only the hinfsyn(method=...) rows (HDD, noise-aware HDD; continuous and discrete)")
     ap.add_argument("--entry-repeats", type=int, default=7,
                     help="timed calls per hinfsyn method (after a warm-up)")
+    ap.add_argument("--entry-sizes", default=",".join(map(str, ENTRY_RANDOM_SIZES)),
+                    help="state counts of the random cases of the entry-point table ('' for none)")
+    ap.add_argument("--no-dkpy", action="store_true", help="entry-point table without dkpy's rows")
     a = ap.parse_args(argv)
     if a.repeats < 1 or a.big_repeats < 1 or a.timeout <= 0:
         ap.error("--repeats, --big-repeats must be >= 1 and --timeout > 0")
@@ -758,8 +906,13 @@ def main(argv=None) -> int:
     if a.entry_point:
         if a.entry_repeats < 5:
             ap.error("--entry-repeats must be >= 5 (medians over at least 5 runs)")
+        try:
+            esizes = tuple(int(x) for x in a.entry_sizes.split(",") if x.strip())
+        except ValueError:
+            ap.error(f"--entry-sizes must be comma-separated integers, got {a.entry_sizes!r}")
         _rows, checks, info = run_entry_point_benchmark(repeats=a.entry_repeats, timeout=a.timeout,
-                                                        out_dir=None if a.quick else Path(a.out))
+                                                        out_dir=None if a.quick else Path(a.out),
+                                                        random_sizes=esizes, dkpy=not a.no_dkpy)
         print("\ncheck results:")
         for c in checks:
             print(f"  {c['result']:4s} {c['case']:10s} {c['check']}: {c['detail']}")
