@@ -39,6 +39,8 @@ BUILD_DIRS = ("dostudy", "data")
 PACKAGE_DATA = {
     "dostudy/models/data/hdd_table1.toml": REPO / "data" / "hdd_table1.toml",
     "dostudy/models/data/weights_table2.toml": REPO / "data" / "weights_table2.toml",
+    "dostudy/models/data/nss_hdd_v2.toml": REPO / "data" / "nss_hdd_v2.toml",
+    "dostudy/models/data/nss_hdd_v1.toml": REPO / "data" / "nss_hdd_v1.toml",
 }
 TIMEOUT_S = 600
 

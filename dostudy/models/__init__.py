@@ -3,6 +3,7 @@
 * :mod:`.classify` -- stability, phase, properness, the Table 3 row, ``P_n = gain B_s B_us / A``;
 * :mod:`.params` -- Tables 1 and 2 as frozen, validated parameter sets (shipped TOML files);
 * :mod:`.hdd` -- the HDD models of eqs. (24)-(26);
+* :mod:`.nss` -- the NSS HDD benchmark plants (versions 2 and 1, shipped TOML files);
 * :mod:`.examples` -- random nominal models of every Table 3 type;
 * :mod:`.weights` -- the weight of eq. (2) and the Table 2 pair.
 
@@ -22,7 +23,8 @@ from .classify import (
 )
 from .examples import random_plant
 from .hdd import HDDModels, hdd_models
-from .params import HDDParameters, WeightSpec, load_hdd_parameters, load_weight_specs
+from .nss import NSSParameters, NSSPlants, load_nss_parameters, nss_loop_gains, nss_mode_plant, nss_plants
+from .params import PACKAGE_DATA, HDDParameters, WeightSpec, load_hdd_parameters, load_weight_specs
 from .weights import sp_weight, table2_weights, weight_from_spec
 
 __all__ = [
@@ -42,6 +44,13 @@ __all__ = [
     "WeightSpec",
     "load_hdd_parameters",
     "load_weight_specs",
+    "PACKAGE_DATA",
+    "NSSParameters",
+    "NSSPlants",
+    "load_nss_parameters",
+    "nss_loop_gains",
+    "nss_mode_plant",
+    "nss_plants",
     "sp_weight",
     "table2_weights",
     "weight_from_spec",
