@@ -7,10 +7,10 @@ import time
 
 from ...errors import SynthesisError
 from ..plant import GeneralizedPlant
-from .ladder import AttemptOutcome, design_attempt, design_schedule, ladder_exhausted
+from .ladder import AttemptOutcome, design_attempt, design_schedule, ladder_exhausted, stalled
 from .options import LmiOptions, ResolvedLmiOptions, make_options
 from .result import Attempt, HinfSynResult, SynthesisDiagnostics
-from .stages import GammaMinimization, minimize_gamma, partition, scale
+from .stages import GammaMinimization, choose_design_objective, minimize_gamma, partition, scale
 
 __all__ = ["hinfsyn_lmi"]
 
@@ -48,6 +48,8 @@ def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
         The LMIs are infeasible (at the fixed ``gamma``: raise it).
     SolverInaccurateError
         The gamma minimization failed numerically (try ``frequency_scaling``, ``balance``).
+        Also when the design solve failed numerically at ``STALLED_LEVELS`` (4) consecutive levels
+        (the message says what to change, e.g. ``design_objective='margin'``).
     ReconstructionError, VerificationError
         No design attempt produced a verified controller (raise ``suboptimality`` /
         ``max_suboptimality`` or the fixed ``gamma``).
@@ -68,6 +70,7 @@ def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
     opts = requested.resolve(G)
     S = scale(G, opts)
     gmin = minimize_gamma(S, opts)
+    opts = choose_design_objective(gmin, opts)
     attempts: list[Attempt] = []
     last_error: SynthesisError | None = None
     for gamma_design, mu in design_schedule(gmin.gamma_opt, opts):
@@ -78,6 +81,9 @@ def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
         last_error = outcome.error
         if opts.mode != "suboptimal":  # only the ladder of the suboptimal mode has a next level
             raise last_error
+        stop = stalled(attempts, opts)
+        if stop is not None:
+            raise stop
     assert last_error is not None
     raise ladder_exhausted(last_error, gmin.gamma_opt, opts)
 

@@ -9,14 +9,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ...errors import SynthesisError
+from ...errors import SolverInaccurateError, SynthesisError
 from ..plant import GeneralizedPlant
 from .lmis import ScaledPlant
 from .options import ResolvedLmiOptions
 from .result import Attempt, readonly_mapping
 from .stages import DesignSolution, Reconstruction, Verification, design_solve, reconstruct, verify
 
-__all__ = ["design_schedule", "design_attempt", "ladder_exhausted", "AttemptOutcome"]
+__all__ = ["design_schedule", "design_attempt", "ladder_exhausted", "stalled", "AttemptOutcome",
+           "STALLED_LEVELS"]
+
+#: Consecutive design levels whose solve failed with every Clarabel option set (status
+#: ``"solver_error"``) after which the ladder stops: the next level is bound to fail the same way.
+#: Measured: the HDD problem with W1 at 1010 Hz recovers after 2 such levels (0.1 %, 0.2 %; the
+#: third, 0.4 %, passes); the NSS problem with the conditioning objective failed 8 levels in a row.
+STALLED_LEVELS = 4
 
 
 def design_schedule(gamma_opt: float, options: ResolvedLmiOptions) -> tuple[tuple[float, float], ...]:
@@ -26,7 +33,8 @@ def design_schedule(gamma_opt: float, options: ResolvedLmiOptions) -> tuple[tupl
     ``"suboptimal"``: the ladder ``gamma_opt (1 + s)``, ``s = suboptimality * 2^k <=
     max_suboptimality``. With a pole limit (``max_controller_pole`` or
     ``require_stable_controller``) each level is tried with the margins ``mu``, ``10 mu``,
-    ``100 mu``: a larger margin gives slower controller poles at the same gamma.
+    ``100 mu``: a larger margin gives slower controller poles at the same gamma. The design
+    objective ``"margin"`` maximizes its own coupling margin: one solve per level, ``mu = 0``.
     """
     if options.mode == "fixed":
         levels = [float(options.gamma)]
@@ -40,6 +48,9 @@ def design_schedule(gamma_opt: float, options: ResolvedLmiOptions) -> tuple[tupl
             s *= 2.0
         if not levels:
             levels = [gamma_opt * (1.0 + options.suboptimality)]
+    if options.design_objective == "margin":
+        # the maximized margin e is the coupling margin as well: no fixed mu, one solve per level
+        return tuple((g, 0.0) for g in levels)
     limited = options.max_controller_pole is not None or options.require_stable_controller
     mu0 = options.coupling_margin
     mus = [mu0 * 10.0**k for k in range(3)] if limited else [mu0]
@@ -85,7 +96,8 @@ def design_attempt(G: GeneralizedPlant, S: ScaledPlant, gamma_design: float, cou
         sol = design_solve(S, gamma_design, coupling_margin, options, raise_on_failure=False)
         out = sol.outcome
         rec.update(status=out.status, iterations=out.iterations, options=readonly_mapping(out.options),
-                   failed_tries=out.failed_tries, solve_time=out.solve_time)
+                   failed_tries=out.failed_tries, solve_time=out.solve_time,
+                   objective=options.design_objective, margin=sol.margin)
         sol.check()
         rec["gamma_design"] = sol.gamma
         recon = reconstruct(S, sol, G)
@@ -106,3 +118,31 @@ def ladder_exhausted(last_error: SynthesisError, gamma_opt: float,
         f"{options.max_suboptimality:g} above gamma_opt = {gamma_opt:.6g}; last attempt: {last_error}"
     )
     return type(last_error)(msg)
+
+
+def stalled(attempts, options: ResolvedLmiOptions) -> SolverInaccurateError | None:
+    """The error that ends the ladder when every design solve of the last :data:`STALLED_LEVELS`
+    levels failed numerically (every Clarabel option set, status ``"solver_error"``), else ``None``.
+
+    A solve that stalls at several levels in a row stalls at the next ones too (on the NSS HDD
+    problem the conditioning objective failed at eight levels from ``1e-5`` to ``1.3e-3`` before
+    one inaccurate solve at ``2.6e-3``): the message says what to change instead of climbing further.
+    """
+    # the trailing run of numerically failed attempts, by design level (a level may be tried with
+    # several coupling margins)
+    run: list[float] = []
+    for a in reversed(attempts):
+        if a.status != "solver_error":
+            break
+        if not run or a.gamma_design != run[-1]:
+            run.append(a.gamma_design)
+    if len(run) < STALLED_LEVELS:
+        return None
+    levels = ", ".join(f"{g:.6g}" for g in reversed(run[:STALLED_LEVELS]))
+    hint = ("try design_objective='margin' (a bounded, central design LMI) or a larger suboptimality"
+            if options.design_objective != "margin" else
+            "try a larger suboptimality, margin_bound or solver_tol")
+    return SolverInaccurateError(
+        f"the design solve failed numerically at {STALLED_LEVELS} consecutive levels (gamma = {levels}; "
+        f"objective {options.design_objective!r}, every Clarabel option set): higher levels are bound to "
+        f"fail the same way; {hint}")

@@ -249,13 +249,20 @@ def solve_projected_min_gamma(S: ScaledPlant, strict: float, opts: Mapping):
 
 
 def solve_change_of_variables(S: ScaledPlant, gamma, mu: float, strict: float, opts: Mapping,
-                              minimize_gamma: bool = False):
+                              minimize_gamma: bool = False, *, objective: str = "conditioning",
+                              bound: float = 1e6):
     """The change-of-variables LMI (Scherer, Gahinet & Chilali 1997) at fixed gamma, or minimizing it.
 
-    At fixed ``gamma`` the objective is ``t`` with ``X, Y <= t I`` and the coupling margin
-    ``[[X - mu I, I], [I, Y]] >= 0``: bounded, well-separated ``X`` and ``Y^-1`` keep ``I - X Y``
-    invertible and the controller poles finite. With ``minimize_gamma`` the objective is gamma
-    itself (with the coupling ``>= strict I``).
+    At fixed ``gamma`` the objective ``"conditioning"`` minimizes ``t`` with ``X, Y <= t I`` and the
+    coupling margin ``[[X - mu I, I], [I, Y]] >= 0``: bounded, well-separated ``X`` and ``Y^-1`` keep
+    ``I - X Y`` invertible and the controller poles finite. Its optimum lies on the boundary of the
+    main LMI (``L <= -strict I`` active); when ``X`` and ``Y`` must be large there (a problem whose
+    optimum is set by the coupling, with lightly damped modes, as the NSS HDD plant), the slack of
+    ``L`` spans ``strict .. t`` and the interior-point solve stalls. The objective ``"margin"``
+    instead maximizes one margin ``e`` of both LMIs, ``L <= -e I`` and
+    ``[[X - (mu + e) I, I], [I, Y]] >= 0``, with ``X, Y <= bound I``: always feasible (``e`` may be
+    negative), bounded, and its solution central; the level is certified only if ``e >= strict``.
+    With ``minimize_gamma`` the objective is gamma itself (with the coupling ``>= strict I``).
 
     Parameters
     ----------
@@ -270,15 +277,21 @@ def solve_change_of_variables(S: ScaledPlant, gamma, mu: float, strict: float, o
     opts : Mapping
         Clarabel options.
     minimize_gamma : bool
-        Minimize gamma instead of the conditioning objective.
+        Minimize gamma instead of the fixed-gamma objective.
+    objective : {"conditioning", "margin"}
+        The fixed-gamma objective (see above).
+    bound : float
+        ``X, Y <= bound I`` of the objective ``"margin"`` (scaled units).
 
     Returns
     -------
     outcome : SolveOutcome
     values : dict or None
-        ``X, Y, Ah, Bh, Ch, Dh`` (the LMI variables) and ``gamma`` (certified level of ``S``);
-        ``None`` unless solved.
+        ``X, Y, Ah, Bh, Ch, Dh`` (the LMI variables), ``gamma`` (level of ``S``) and ``margin``
+        (the maximized ``e`` of the objective ``"margin"``, else ``strict``); ``None`` unless solved.
     """
+    if objective not in ("conditioning", "margin"):
+        raise ValueError(f"objective must be 'conditioning' or 'margin', got {objective!r}")
     n = S.A.shape[0]
     nw, nu = S.B1.shape[1], S.B2.shape[1]
     nz, ny = S.C1.shape[0], S.C2.shape[0]
@@ -305,8 +318,18 @@ def solve_change_of_variables(S: ScaledPlant, gamma, mu: float, strict: float, o
         [M41, M42, M43, -g * np.eye(nz)],
     ])
     I = np.eye(n)
-    cons = [sym(L) << -strict * np.eye(L.shape[0])]
-    if minimize_gamma:
+    e = None
+    if objective == "margin" and not minimize_gamma:
+        e = cp.Variable(name="margin")
+        cons = [sym(L) << -e * np.eye(L.shape[0]),
+                sym(cp.bmat([[X - mu * I - e * I, I], [I, Y]])) >> 0,
+                X << bound * I, Y << bound * I, e <= 1.0]
+        obj = cp.Maximize(e)
+    else:
+        cons = [sym(L) << -strict * np.eye(L.shape[0])]
+    if e is not None:
+        pass
+    elif minimize_gamma:
         cons.append(sym(cp.bmat([[X, I], [I, Y]])) >> strict * np.eye(2 * n))
         obj = cp.Minimize(g)
     else:
@@ -318,5 +341,6 @@ def solve_change_of_variables(S: ScaledPlant, gamma, mu: float, strict: float, o
     if not outcome.solved or X.value is None:
         return outcome, None
     vals = dict(X=X.value, Y=Y.value, Ah=Ah.value, Bh=Bh.value, Ch=Ch.value, Dh=Dh.value,
-                gamma=float(g.value) if minimize_gamma else float(gamma))
+                gamma=float(g.value) if minimize_gamma else float(gamma),
+                margin=float(e.value) if e is not None else float(strict))
     return outcome, vals

@@ -23,7 +23,10 @@ __all__ = [
     "LARGE_PROBLEM_STATES",
     "SINGULAR_SUBOPTIMALITY",
     "REGULAR_SUBOPTIMALITY",
+    "MARGIN_SUBOPTIMALITY",
+    "MARGIN_OBJECTIVE_XY",
     "MODES",
+    "DESIGN_OBJECTIVES",
     "LmiOptions",
     "ResolvedLmiOptions",
     "OPTION_NAMES",
@@ -38,8 +41,19 @@ LARGE_PROBLEM_STATES = 16
 SINGULAR_SUBOPTIMALITY = 1e-3
 #: Default suboptimality of a regular problem.
 REGULAR_SUBOPTIMALITY = 1e-5
+#: Default suboptimality of the design objective ``"margin"`` (the objective of a regular problem
+#: whose LMI solutions near the optimum are large, e.g. the NSS HDD problem: there no design
+#: LMI with bounded ``X, Y`` is strictly feasible much closer to ``gamma_opt``; measured on the
+#: NSS problem: largest margin ``e < 0`` at ``1e-4`` and ``3e-4``, ``e = 1.6e-4`` at ``1e-3``).
+MARGIN_SUBOPTIMALITY = 1e-3
+#: ``"auto"`` picks the design objective ``"margin"`` for a regular problem whose gamma
+#: minimization ends with ``max eig(X Y)`` above this value (measured: 6 .. 3e6 on random regular
+#: plants of 4 and 24 states, 1.3e11 on the NSS HDD problem). Below it, ``"conditioning"``.
+MARGIN_OBJECTIVE_XY = 1e8
 #: The synthesis modes.
 MODES = ("suboptimal", "fixed", "optimal")
+#: The objectives of the fixed-gamma design solve (``"auto"``: chosen after the gamma minimization).
+DESIGN_OBJECTIVES = ("auto", "conditioning", "margin")
 _DIRECT_SOLVE_METHODS = ("auto", "faer", "qdldl")
 #: Clarabel iteration limit of every conic solve (the HDD solves take 30-60 iterations).
 _MAX_ITER = 400
@@ -88,6 +102,19 @@ class LmiOptions:
         optimum is only approached with controller poles -> infinity) and
         :data:`REGULAR_SUBOPTIMALITY` (``1e-5``) for a *regular* one (its optimum is attained by
         a well-conditioned controller, so the design can sit much closer to it).
+    design_objective : {"auto", "conditioning", "margin"}
+        Objective of the fixed-gamma design solve. ``"conditioning"``: minimize ``t`` with
+        ``X, Y <= t I`` and the coupling margin ``mu`` (its optimum sits on the boundary of the
+        main LMI, at the strictness ``eps``). ``"margin"``: maximize one margin ``e`` of the main
+        LMI and of the coupling with ``X, Y <= margin_bound I`` (a central, bounded solution; the
+        level counts as infeasible when ``e < strictness``). ``"auto"`` (default): ``"margin"``
+        for a regular problem whose gamma minimization ended with ``max eig(X Y) >``
+        :data:`MARGIN_OBJECTIVE_XY` (the conditioning solve then stalls: on the NSS HDD problem
+        Clarabel stops with ``InsufficientProgress`` at every level up to ``2.6e-3``), else
+        ``"conditioning"``. With ``"margin"`` and no ``suboptimality`` given, the ladder starts at
+        :data:`MARGIN_SUBOPTIMALITY`.
+    margin_bound : float
+        ``X, Y <= margin_bound I`` of the objective ``"margin"`` (scaled units).
     max_suboptimality : float
         Upper end of the ladder ``suboptimality * 2^k`` tried when a design attempt fails
         (solver, reconstruction, verification or ``max_controller_pole``).
@@ -149,6 +176,8 @@ class LmiOptions:
     mode: str | None = None
     gamma: float | None = None
     suboptimality: float | None = None
+    design_objective: str = "auto"
+    margin_bound: float = 1e6
     max_suboptimality: float = 0.1
     frequency_scaling: str | float | None = "auto"
     balance: bool = True
@@ -197,6 +226,13 @@ class LmiOptions:
                 raise InvalidParameterError(f"rebalance_iterations must be an integer, got {ri!r}")
             if ri < 0:
                 raise InvalidParameterError("rebalance_iterations must be >= 0")
+        if self.design_objective not in DESIGN_OBJECTIVES:
+            raise InvalidParameterError(
+                f"design_objective must be one of {DESIGN_OBJECTIVES}, got {self.design_objective!r}")
+        mb = self.margin_bound
+        if not (isinstance(mb, (int, float)) and math.isfinite(mb) and mb > 1.0):
+            raise InvalidParameterError(
+                f"margin_bound must be a finite number > 1 (scaled units), got {mb!r}")
         if self.direct_solve_method not in _DIRECT_SOLVE_METHODS:
             raise InvalidParameterError(
                 f"direct_solve_method must be 'auto', 'faer' or 'qdldl', got {self.direct_solve_method!r}"
@@ -257,7 +293,8 @@ class LmiOptions:
         if given["direct_solve_method"] == "auto":
             given["direct_solve_method"] = "faer" if large else "qdldl"
         given["solver_threads"] = int(given["solver_threads"])
-        return ResolvedLmiOptions(**given, regular=regular, large_problem=large)
+        return ResolvedLmiOptions(**given, regular=regular, large_problem=large,
+                                  suboptimality_given=self.suboptimality is not None)
 
 
 #: The option names (the keywords accepted by :func:`~dostudy.synthesis.lmi.hinfsyn_lmi`).
@@ -274,10 +311,13 @@ class ResolvedLmiOptions(LmiOptions):
         ``D12`` has full column rank and ``D21`` full row rank (:func:`is_regular`).
     large_problem : bool
         The plant has more than ``large_problem_states`` states.
+    suboptimality_given : bool
+        ``suboptimality`` was given (not a default): the objective ``"margin"`` keeps it.
     """
 
     regular: bool = False
     large_problem: bool = False
+    suboptimality_given: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -125,6 +125,10 @@ class Attempt(_Record):
         ``"ErrorType: message"`` of a failed attempt.
     solve_time : float, optional
         Solver time of the design solve [s].
+    objective : str, optional
+        Objective of the design solve (``"conditioning"`` or ``"margin"``).
+    margin : float, optional
+        Maximized LMI margin of the objective ``"margin"`` (scaled units).
     """
 
     gamma_design: float
@@ -137,6 +141,8 @@ class Attempt(_Record):
     fastest_controller_pole: float | None = None
     error: str | None = None
     solve_time: float | None = None
+    objective: str | None = None
+    margin: float | None = None
 
     @property
     def succeeded(self) -> bool:

@@ -18,7 +18,7 @@ The stages take :class:`~.options.ResolvedLmiOptions` (from :meth:`LmiOptions.re
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import control
 import numpy as np
@@ -43,13 +43,14 @@ from .lmis import (
     solve_projected_min_gamma,
     sym,
 )
-from .options import LmiOptions, ResolvedLmiOptions
+from .options import MARGIN_OBJECTIVE_XY, MARGIN_SUBOPTIMALITY, LmiOptions, ResolvedLmiOptions
 from .result import Conditioning, GammaStep, readonly_array, readonly_mapping
 
 __all__ = [
     "partition",
     "scale",
     "minimize_gamma",
+    "choose_design_objective",
     "design_solve",
     "reconstruct",
     "verify",
@@ -166,12 +167,16 @@ class GammaMinimization:
         Every solve (``None`` when no minimization ran).
     solve_time : float
         Solver time of all steps [s].
+    max_eig_XY : float
+        Largest real part of ``eig(X Y)`` of the best solve (``nan`` when none ran): large when
+        the LMI solutions near the optimum are large (see :func:`choose_design_objective`).
     """
 
     gamma_opt: float
     plant: ScaledPlant
     steps: tuple[GammaStep, ...] | None
     solve_time: float
+    max_eig_XY: float = math.nan
 
 
 def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimization:
@@ -205,6 +210,7 @@ def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimiza
     solve_time = 0.0
     hist: list[GammaStep] = []
     best = math.inf
+    best_xy = math.nan
     for k in _Z_SCALINGS:
         Sk = S.scale_z(k)
         best_S = cur = Sk
@@ -223,17 +229,49 @@ def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimiza
                 break
             if g * k < best:
                 best, best_S = g * k, cur
+                best_xy = float(np.max(np.linalg.eigvals(Xv @ Yv).real)) if Xv is not None else math.nan
             if it < options.rebalance_iterations:
                 T = balancing_transform(Xv, Yv)
                 if T is None:
                     break
                 cur = cur.transform(T)
         if math.isfinite(best):
-            return GammaMinimization(best, best_S, tuple(hist), solve_time)
+            return GammaMinimization(best, best_S, tuple(hist), solve_time, best_xy)
     raise SolverInaccurateError(
         f"the gamma minimization failed (status {hist[-1].status}); try frequency_scaling='auto', "
         "balance=True, or a looser gamma_solver_tol"
     )
+
+
+def choose_design_objective(gmin: GammaMinimization, options: ResolvedLmiOptions) -> ResolvedLmiOptions:
+    """The options with ``design_objective = "auto"`` resolved after the gamma minimization.
+
+    ``"auto"`` becomes ``"margin"`` for a regular problem whose gamma minimization ended with
+    ``max eig(X Y) >`` :data:`~.options.MARGIN_OBJECTIVE_XY`, else ``"conditioning"``. The
+    conditioning objective puts the solution on the boundary of the main LMI; when ``X`` and ``Y``
+    must be large there (eigenvalues ``1e4 .. 1e5`` in scaled units on the NSS HDD problem at
+    ``1e-3`` above ``gamma_opt``, against the strictness ``1e-9``), Clarabel stalls
+    (``InsufficientProgress``) whatever its KKT options. With ``"margin"`` and no suboptimality
+    given, the ladder starts at :data:`~.options.MARGIN_SUBOPTIMALITY`.
+
+    Parameters
+    ----------
+    gmin : GammaMinimization
+    options : ResolvedLmiOptions
+
+    Returns
+    -------
+    ResolvedLmiOptions
+        With a concrete ``design_objective`` (and ``suboptimality`` for ``"margin"``).
+    """
+    obj = options.design_objective
+    if obj == "auto":
+        big = math.isfinite(gmin.max_eig_XY) and gmin.max_eig_XY > MARGIN_OBJECTIVE_XY
+        obj = "margin" if (options.regular and big) else "conditioning"
+    changes = {"design_objective": obj}
+    if obj == "margin" and not options.suboptimality_given and options.mode == "suboptimal":
+        changes["suboptimality"] = max(options.suboptimality, MARGIN_SUBOPTIMALITY)
+    return replace(options, **changes)
 
 
 # --------------------------------------------------------------------------------------
@@ -253,6 +291,11 @@ class DesignSolution:
         Level certified by the LMI, in the units of the original plant (``None`` unless solved).
     X, Y, Ahat, Bhat, Chat, Dhat : numpy.ndarray or None
         The LMI variables, in the coordinates of the scaled plant (read-only; ``None`` unless solved).
+    margin : float or None
+        The maximized LMI margin ``e`` of the objective ``"margin"`` (scaled units; ``None`` for
+        the other objectives). Below ``strictness`` the level is not certified.
+    strictness : float
+        The required margin (``options.strictness``).
     """
 
     gamma_requested: float
@@ -264,11 +307,13 @@ class DesignSolution:
     Bhat: np.ndarray | None = None
     Chat: np.ndarray | None = None
     Dhat: np.ndarray | None = None
+    margin: float | None = None
+    strictness: float = 0.0
 
     @property
     def solved(self) -> bool:
-        """The LMI returned a solution."""
-        return self.X is not None
+        """The LMI returned a solution that certifies the level (margin at least the strictness)."""
+        return self.X is not None and (self.margin is None or self.margin >= self.strictness)
 
     def check(self) -> None:
         """Raise the error of an unsolved design LMI.
@@ -283,6 +328,11 @@ class DesignSolution:
         if self.solved:
             return
         gd, status = self.gamma_requested, self.outcome.status
+        if self.X is not None:  # objective "margin": decided, but the margin is too small
+            raise InfeasibleError(
+                f"the design LMI at gamma = {gd:.6g} has no strictly feasible point with X, Y <= "
+                f"margin_bound I: its largest margin is {self.margin:.3g} < strictness "
+                f"{self.strictness:.3g}; raise the suboptimality or margin_bound")
         if status in ("infeasible", "infeasible_inaccurate"):
             raise InfeasibleError(
                 f"the design LMI is infeasible at gamma = {gd:.6g}; raise gamma / suboptimality"
@@ -290,6 +340,11 @@ class DesignSolution:
         raise SolverInaccurateError(
             f"the design solve at gamma = {gd:.6g} failed (status {status}); raise the suboptimality"
         )
+
+    def _checked(self, raise_on_failure: bool) -> DesignSolution:
+        if raise_on_failure:
+            self.check()
+        return self
 
 
 def design_solve(S: ScaledPlant, gamma_design: float, coupling_margin: float, options: ResolvedLmiOptions,
@@ -323,8 +378,15 @@ def design_solve(S: ScaledPlant, gamma_design: float, coupling_margin: float, op
         out, v = solve_change_of_variables(S, None, options.coupling_margin, options.strictness,
                                            options.gamma_solver_options, minimize_gamma=True)
     else:
+        objective = "conditioning" if options.design_objective == "auto" else options.design_objective
         out, v = solve_change_of_variables(S, gamma_design / k, coupling_margin, options.strictness,
-                                           options.design_solver_options)
+                                           options.design_solver_options, objective=objective,
+                                           bound=options.margin_bound)
+        if v is not None and objective == "margin":
+            return DesignSolution(gamma_design, out, v["gamma"] * k,
+                                  *(readonly_array(v[nm]) for nm in ("X", "Y", "Ah", "Bh", "Ch", "Dh")),
+                                  margin=v["margin"], strictness=options.strictness)._checked(
+                                      raise_on_failure)
     if v is None:
         sol = DesignSolution(gamma_design, out)
         if raise_on_failure:
