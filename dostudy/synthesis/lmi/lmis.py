@@ -325,14 +325,12 @@ def solve_change_of_variables(S: ScaledPlant, gamma, mu: float, strict: float, o
                 sym(cp.bmat([[X - mu * I - e * I, I], [I, Y]])) >> 0,
                 X << bound * I, Y << bound * I, e <= 1.0]
         obj = cp.Maximize(e)
-    else:
-        cons = [sym(L) << -strict * np.eye(L.shape[0])]
-    if e is not None:
-        pass
     elif minimize_gamma:
-        cons.append(sym(cp.bmat([[X, I], [I, Y]])) >> strict * np.eye(2 * n))
+        cons = [sym(L) << -strict * np.eye(L.shape[0]),
+                sym(cp.bmat([[X, I], [I, Y]])) >> strict * np.eye(2 * n)]
         obj = cp.Minimize(g)
     else:
+        cons = [sym(L) << -strict * np.eye(L.shape[0])]
         t = cp.Variable(name="t")
         cons += [sym(cp.bmat([[X - mu * I, I], [I, Y]])) >> 0, X << t * I, Y << t * I]
         obj = cp.Minimize(t)
