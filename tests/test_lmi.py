@@ -318,15 +318,19 @@ def test_options_resolve_size_and_regularity_defaults(hdd_plant):
     assert (r.mode, r.suboptimality, r.rebalance_iterations, r.solver_tol, r.gamma_solver_tol,
             r.direct_solve_method, r.regular, r.large_problem) == (
         "suboptimal", SINGULAR_SUBOPTIMALITY, 2, 1e-9, 1e-10, "qdldl", False, False)
+    assert r.backend == "clarabel"  # "auto": the reference route up to large_problem_states
     big = LmiOptions(large_problem_states=0).resolve(_tiny_plant())  # 1 state > 0: large-problem defaults
     assert (big.suboptimality, big.rebalance_iterations, big.solver_tol, big.gamma_solver_tol,
             big.direct_solve_method, big.regular, big.large_problem) == (
         REGULAR_SUBOPTIMALITY, 0, 1e-8, 1e-8, "faer", True, True)
+    assert big.backend == "structured"
+    assert LmiOptions(large_problem_states=0, mode="optimal").resolve(_tiny_plant()).backend == "clarabel"
     # explicit values are kept; the Clarabel options carry every tolerance explicitly
     keep = LmiOptions(gamma=2.0, solver_tol=1e-7, direct_solve_method="faer").resolve(hdd_plant)
     assert keep.mode == "fixed" and keep.solver_tol == 1e-7 and keep.direct_solve_method == "faer"
     assert dict(keep.design_solver_options) == dict(tol_gap_abs=1e-7, tol_gap_rel=1e-7, tol_feas=1e-7,
-                                                    max_iter=400, direct_solve_method="faer", max_threads=1)
+                                                    max_iter=400, direct_solve_method="faer", max_threads=1,
+                                                    time_limit=300.0)
     assert keep.gamma_solver_options["static_regularization_constant"] == 1e-12
 
 

@@ -7,6 +7,7 @@ and its verification (a sign in eq. 12, a norm that under-reports) is caught her
 """
 
 import collections
+import importlib.util
 import math
 
 import control
@@ -141,3 +142,30 @@ def test_certificates_detect_a_wrong_q(hdd):
 def test_q_loop_matrix_against_a_hand_case():
     # P = 1/(s + 1), Q = 2 (static): 1 - Q + Q P = (-s + 1)/(s + 1): pole at +1
     assert_allclose(q_loop_poles(control.tf([1.0], [1.0, 1.0]), 2.0).real, [1.0], rtol=1e-12)
+
+
+HAVE_SLYCOT = importlib.util.find_spec("slycot") is not None
+
+
+# the same property for the Riccati route of the one entry point (continuous time): Theorem 1 does
+# not depend on how the H-infinity controller was found, only on its closed loop being stable
+@pytest.mark.riccati
+@pytest.mark.skipif(not HAVE_SLYCOT, reason="slycot not installed")
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow],
+          phases=(Phase.explicit, Phase.reuse, Phase.generate))
+@given(seed=st.integers(0, 2**31 - 1), mt=st.sampled_from(list(ModelType)), stable=st.booleans())
+def test_theorem1_property_riccati_route(seed, mt, stable):
+    from dostudy.synthesis import fictitious_plant, generalized_plant, hinfsyn
+
+    rng = np.random.default_rng(seed)
+    P_n = random_plant(rng, mt, stable=stable)
+    P_r = random_plant(rng, ModelType.MP_STRICTLY_PROPER, stable=True, order=2)
+    P_id = P_n * P_r
+    W1, W2 = _weights_for()
+    P = fictitious_plant(P_id, P_n)
+    r = hinfsyn(generalized_plant(P, W1, W2), method="riccati")
+    assert r.route in ("riccati", "riccati_regularized")
+    poles = q_loop_poles(P, r.K)
+    assert np.max(poles.real) < 0, f"Theorem 1 violated: pole {poles[np.argmax(poles.real)]}"
+    peak, _ = weighted_peak(_p_of(P_id, P_n), r.K, W1, W2, 1e-3, 1e4, n=3000)
+    assert peak <= r.verified_gamma * (1 + UPPER_RTOL)

@@ -155,4 +155,7 @@ def test_structured_synthesis_is_verified_and_matches_clarabel(n):
     assert spectral_abscissa(np.asarray(cl.A)) < 0
     assert_allclose(hinf_norm(cl), r_s.gamma, rtol=1e-6)
     assert r_s.gamma <= r_s.gamma_solver * (1 + 1e-6)
-    assert_allclose(r_s.gamma, r_c.gamma, rtol=2e-5)
+    # the same optimum to the accuracy of the two solvers, the structured one never the worse
+    # (random6: 0.517647 against Clarabel's 0.517660; the Riccati optimum is 0.517647)
+    assert_allclose(r_s.gamma, r_c.gamma, rtol=1e-4)
+    assert r_s.gamma <= r_c.gamma * (1 + 2e-5)

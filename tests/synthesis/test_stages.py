@@ -61,10 +61,14 @@ def test_resolved_options_name_what_is_unresolved():
         ResolvedLmiOptions()
     concrete = dict(mode="suboptimal", suboptimality=0.01, rebalance_iterations=1, solver_tol=1e-9,
                     gamma_solver_tol=1e-9)
-    with pytest.raises(InvalidParameterError, match=r"got None/'auto' for direct_solve_method; build them"):
+    with pytest.raises(InvalidParameterError,
+                       match=r"got None/'auto' for direct_solve_method, backend; build them"):
         ResolvedLmiOptions(**concrete)
-    assert ResolvedLmiOptions(**concrete, direct_solve_method="qdldl").direct_solve_method == "qdldl"
-    assert isinstance(ResolvedLmiOptions(**concrete, direct_solve_method="qdldl"), LmiOptions)
+    with pytest.raises(InvalidParameterError, match=r"got None/'auto' for backend; build them"):
+        ResolvedLmiOptions(**concrete, direct_solve_method="qdldl")
+    done = ResolvedLmiOptions(**concrete, direct_solve_method="qdldl", backend="clarabel")
+    assert done.direct_solve_method == "qdldl" and done.backend == "clarabel"
+    assert isinstance(done, LmiOptions)
 
 
 def test_verify_a_static_and_a_fast_controller():

@@ -276,9 +276,14 @@ def choose_design_objective(gmin: GammaMinimization, options: ResolvedLmiOptions
     Returns
     -------
     ResolvedLmiOptions
-        With a concrete ``design_objective`` (and ``suboptimality`` for ``"margin"``).
+        With a concrete ``design_objective`` (and ``suboptimality`` for ``"margin"``); always
+        ``"conditioning"`` (unused) for the structured backend.
     """
     obj = options.design_objective
+    if options.backend == "structured":
+        # the structured backend designs in its own two solves (structured_design): the Clarabel
+        # objectives do not apply, and neither does the margin objective's ladder start
+        return replace(options, design_objective="conditioning")
     if obj == "auto":
         big = math.isfinite(gmin.max_eig_XY) and gmin.max_eig_XY > MARGIN_OBJECTIVE_XY
         obj = "margin" if (options.regular and big) else "conditioning"
