@@ -28,6 +28,10 @@ def unshift_controller(
 ) -> control.StateSpace:
     """``K = Ks (I + D22 Ks)^-1``: the controller of the plant with feedthrough ``D22``.
 
+    An algebraic identity of the realization (the feedback ``y_s = y - D22 u`` closed through the
+    feedthrough of ``Ks``), so it holds on any time base: ``K`` keeps the sample time of ``Ks``
+    (continuous ``dt = 0`` or discrete ``dt > 0``).
+
     Raises
     ------
     ReconstructionError
@@ -45,7 +49,7 @@ def unshift_controller(
     B = Bk @ (np.eye(Ks.ninputs) - D22 @ E @ Dk)
     C = E @ Ck
     D = E @ Dk
-    return control.ss(A, B, C, D)
+    return control.ss(A, B, C, D, Ks.dt)
 
 
 def shift_controller(
