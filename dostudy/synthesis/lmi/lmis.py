@@ -159,15 +159,16 @@ def clarabel_fallbacks(opts: Mapping) -> list[dict]:
     return out
 
 
-def solve_clarabel(prob: cp.Problem, opts: Mapping) -> SolveOutcome:
+def solve_clarabel(prob: cp.Problem, opts: Mapping, *, fallbacks: bool = True) -> SolveOutcome:
     """Solve with Clarabel, retrying with the fallback options on a solver failure.
 
     A try counts when it decides the problem (optimal or infeasible, possibly inaccurate); a
-    solver exception or another status moves on to the next fallback.
+    solver exception or another status moves on to the next fallback. ``fallbacks=False``: the
+    requested options only (one try).
     """
     total = 0.0
     tried = []
-    for o in clarabel_fallbacks(opts):
+    for o in (clarabel_fallbacks(opts) if fallbacks else [dict(opts)]):
         with warnings.catch_warnings():
             # cvxpy warns on every inaccurate solve; the status is recorded instead
             warnings.simplefilter("ignore")

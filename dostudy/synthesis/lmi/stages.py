@@ -69,8 +69,13 @@ _W0_RANGE = (1e-6, 1e9)
 # 1. partition and checks
 # --------------------------------------------------------------------------------------
 def partition(P, nmeas: int | None = None, ncon: int | None = None,
-              options: LmiOptions | None = None) -> GeneralizedPlant:
+              options: LmiOptions | None = None, *, discrete: bool = False) -> GeneralizedPlant:
     """The partitioned plant, checked (PBH) stabilizable and detectable.
+
+    The continuous route (:func:`~dostudy.synthesis.lmi.hinfsyn_lmi`) calls it with
+    ``discrete=False`` and accepts continuous plants only; the discrete route
+    (:func:`~dostudy.synthesis.lmi.hinfsyn_lmi_discrete`) calls it with ``discrete=True`` and
+    accepts discrete plants only (the PBH test then uses the unit circle).
 
     Parameters
     ----------
@@ -81,13 +86,16 @@ def partition(P, nmeas: int | None = None, ncon: int | None = None,
         Numbers of measurements and controls (ignored for a GeneralizedPlant).
     options : LmiOptions, optional
         Only ``check_assumptions`` is used (default: check).
+    discrete : bool
+        Which time base the calling route handles (keyword only; default continuous).
 
     Raises
     ------
     InvalidParameterError
         A StateSpace without ``nmeas`` / ``ncon``.
     ModelError
-        ``P`` is neither, or is discrete-time (the discrete LMI route is not implemented yet).
+        ``P`` is neither, or its time base is not the route's (a discrete plant given to the
+        continuous route, or a continuous one to the discrete route).
     NotStabilizableError
         ``(A, B2)`` not stabilizable or ``(C2, A)`` not detectable.
     """
@@ -99,10 +107,15 @@ def partition(P, nmeas: int | None = None, ncon: int | None = None,
         G = GeneralizedPlant.from_ss(P, nmeas=nmeas, ncon=ncon)
     else:
         raise ModelError(f"P must be a GeneralizedPlant or control.StateSpace, got {type(P).__name__}")
-    if G.is_discrete:
+    if G.is_discrete and not discrete:
         raise ModelError(
-            f"the LMI route handles continuous-time plants only (dt=0), got dt={G.dt!r}: the discrete LMI "
-            "route is not implemented yet; use dostudy.synthesis.hinfsyn (discrete Riccati, sb10dd)"
+            f"hinfsyn_lmi handles continuous-time plants only (dt=0), got dt={G.dt!r}: use "
+            "dostudy.synthesis.lmi.hinfsyn_lmi_discrete, or dostudy.synthesis.hinfsyn (either time base)"
+        )
+    if discrete and not G.is_discrete:
+        raise ModelError(
+            "hinfsyn_lmi_discrete handles discrete-time plants only (dt > 0 or True), got dt=0: use "
+            "dostudy.synthesis.lmi.hinfsyn_lmi, or dostudy.synthesis.hinfsyn (either time base)"
         )
     if options is None or options.check_assumptions:
         G.check_assumptions()
@@ -174,7 +187,7 @@ class GammaMinimization:
     solve_time: float
 
 
-def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimization:
+def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions, *, solve=None) -> GammaMinimization:
     """Minimize the H-infinity bound over ``(X, Y)`` by the projected LMIs, with re-balancing.
 
     After each solve the coordinates are changed to balance ``(X, Y)`` (``T' X T = T^-1 Y T^-T``)
@@ -187,6 +200,10 @@ def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimiza
     S : ScaledPlant
         From :func:`scale`.
     options : ResolvedLmiOptions
+    solve : callable, optional
+        The projected-LMI solve ``solve(S, strict, clarabel_options) -> (outcome, gamma, X, Y)``
+        (keyword only): the continuous one (looked up when called) by default; the discrete route passes
+        :func:`~dostudy.synthesis.lmi.discrete.solve_projected_min_gamma_discrete`.
 
     Returns
     -------
@@ -201,6 +218,8 @@ def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimiza
     """
     if options.mode != "suboptimal":
         return GammaMinimization(math.nan, S, None, 0.0)
+    if solve is None:
+        solve = solve_projected_min_gamma
     gopts = options.gamma_solver_options
     solve_time = 0.0
     hist: list[GammaStep] = []
@@ -209,7 +228,7 @@ def minimize_gamma(S: ScaledPlant, options: ResolvedLmiOptions) -> GammaMinimiza
         Sk = S.scale_z(k)
         best_S = cur = Sk
         for it in range(options.rebalance_iterations + 1):
-            out, g, Xv, Yv = solve_projected_min_gamma(cur, 0.0, gopts)
+            out, g, Xv, Yv = solve(cur, 0.0, gopts)
             st = out.solve_time
             solve_time += st if math.isfinite(st) else 0.0
             hist.append(GammaStep(out.status, g * k, k, out.iterations, readonly_mapping(out.options),
@@ -363,7 +382,8 @@ def reconstruct(S: ScaledPlant, solution: DesignSolution, G: GeneralizedPlant) -
     ``C_K = (Chat - D_K C2 Y) V^-T``, ``B_K = U^-1 (Bhat - X B2 D_K)`` and
     ``A_K = U^-1 (Ahat - X (A + B2 D_K C2) Y - U B_K C2 Y - X B2 C_K V') V^-T``
     (Scherer et al. 1997); the time scale is restored (``A_K, B_K`` times ``w0``) and the loop
-    shift undone with ``D22`` of ``G``.
+    shift undone with ``D22`` of ``G``. The inverse change of variables is the same in discrete
+    time (the discrete route has ``w0 = 1``); the controller gets the sample time of ``G``.
 
     Parameters
     ----------
@@ -408,7 +428,7 @@ def reconstruct(S: ScaledPlant, solution: DesignSolution, G: GeneralizedPlant) -
         w0=S.w0,
     )
     w0 = S.w0
-    Ks = control.ss(Ak * w0, Bk * w0, Ck, Dk)
+    Ks = control.ss(Ak * w0, Bk * w0, Ck, Dk, G.dt)
     K = unshift_controller(Ks, G.D22)
     return Reconstruction(Ks, K, cond)
 
