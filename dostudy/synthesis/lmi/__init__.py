@@ -52,10 +52,13 @@ Package layout (the driver :func:`hinfsyn_lmi` runs the stages in this order):
 * :mod:`.ladder` -- the ladder of ``(gamma, mu)`` levels and one design attempt;
 * :mod:`.driver` -- :func:`hinfsyn_lmi`, which reads as that list;
 * :mod:`.lmis` -- the cvxpy problems and the Clarabel solve with its fallbacks;
+* :mod:`.discrete` -- :func:`hinfsyn_lmi_discrete`, the same stages for a discrete-time plant
+  (the discrete projected and change-of-variables LMIs; no frequency scaling);
 * :mod:`.result` -- :class:`HinfSynResult` and its immutable diagnostics
   (:class:`SynthesisDiagnostics`, :class:`Attempt`, :class:`GammaStep`, :class:`Conditioning`).
 """
 
+from .discrete import hinfsyn_lmi_discrete
 from .driver import hinfsyn_lmi
 from .options import (
     LARGE_PROBLEM_STATES,
@@ -70,6 +73,7 @@ from .result import Attempt, Conditioning, GammaStep, HinfSynResult, SynthesisDi
 
 __all__ = [
     "hinfsyn_lmi",
+    "hinfsyn_lmi_discrete",
     "HinfSynResult",
     "LmiOptions",
     "ResolvedLmiOptions",

@@ -10,6 +10,7 @@ reads as it did when ``info`` was a dict, and assignment raises ``TypeError``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 from types import MappingProxyType
@@ -276,6 +277,16 @@ class HinfSynResult:
         readable as a mapping (``result.conditioning["w0"]``).
     diagnostics : SynthesisDiagnostics
         Solver statistics, sizes, every design attempt, options (also as :attr:`info`).
+    dt : float
+        Sample time of the plant and of ``K`` [s] (``0.0``: continuous time). For a discrete
+        plant (:func:`~dostudy.synthesis.lmi.hinfsyn_lmi_discrete`)
+        ``closed_loop_spectral_abscissa`` is the continuous equivalent ``ln(rho) / dt`` and
+        ``fastest_controller_pole`` is ``|ln z| / dt`` [rad/s] of the fastest pole ``z`` of ``K``.
+    closed_loop_spectral_radius : float
+        Discrete time: largest ``|z|`` of the closed-loop poles (``nan`` in continuous time).
+    fastest_controller_pole_z : float
+        Discrete time: ``|z|`` of the pole counted in ``fastest_controller_pole`` (``nan`` in
+        continuous time or for a static controller).
     """
 
     K: control.StateSpace
@@ -290,6 +301,9 @@ class HinfSynResult:
     fastest_controller_pole: float
     conditioning: Conditioning
     diagnostics: SynthesisDiagnostics
+    dt: float = 0.0
+    closed_loop_spectral_radius: float = math.nan
+    fastest_controller_pole_z: float = math.nan
 
     @property
     def info(self) -> SynthesisDiagnostics:
