@@ -3,12 +3,13 @@
 * :mod:`.plant` -- the fictitious plant ``P_id P_n^-1`` (eq. 3) and the partitioned plant of
   eq. (12) (:class:`GeneralizedPlant`, with its own :meth:`~GeneralizedPlant.lft`);
 * :mod:`.loop_shift` -- ``K (I - D22 K)^-1`` and ``Q/(1 - Q)`` (one home);
-* :mod:`.lmi` -- the verified LMI route (the paper's, eq. 13);
+* :mod:`.lmi` -- the verified LMI route (the paper's, eq. 13), continuous (:func:`hinfsyn_lmi`) and
+  discrete time (:func:`hinfsyn_lmi_discrete`);
 * :mod:`.riccati` -- the SLICOT Riccati reference (optional, needs slycot);
 * :mod:`.riccati_discrete` -- its discrete-time sibling (SLICOT ``sb10dd``);
 * :mod:`.design` -- :func:`design_q`: the certified Q filter and Theorem 1.
 * :mod:`.hinfsyn` -- :func:`hinfsyn`: one certified entry point, ``method`` "auto" / "riccati" / "lmi",
-  for continuous- and discrete-time plants (discrete: the Riccati route only, so far).
+  for continuous- and discrete-time plants (both with a Riccati and an LMI route).
 
 Imports :mod:`dostudy.lti` and :mod:`dostudy.models`.
 """
@@ -17,7 +18,7 @@ import importlib
 
 from .design import QDesign, Theorem1Check, closed_loop_maps, design_q, theorem1_check
 from .hinfsyn import SynthesisResult, hinfsyn
-from .lmi import HinfSynResult, hinfsyn_lmi
+from .lmi import HinfSynResult, hinfsyn_lmi, hinfsyn_lmi_discrete
 from .loop_shift import WELLPOSED_TOL, shift_controller, shifted_q, unshift_controller
 from .plant import GeneralizedPlant, check_detectable, check_stabilizable, fictitious_plant, generalized_plant
 
@@ -29,6 +30,7 @@ __all__ = [
     "generalized_plant",
     "HinfSynResult",
     "hinfsyn_lmi",
+    "hinfsyn_lmi_discrete",
     "WELLPOSED_TOL",
     "shift_controller",
     "shifted_q",

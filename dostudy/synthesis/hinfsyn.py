@@ -14,7 +14,8 @@ Three routes produce a controller ``K`` (``u = K y``, closed loop ``G.lft(K)``):
     *unregularized* plant.
 ``"lmi"``
     :func:`~dostudy.synthesis.lmi.hinfsyn_lmi`, the paper's route (eq. 13, no rank assumption),
-    run in a forked child with a timeout.
+    run in a forked child with a timeout (a discrete plant:
+    :func:`~dostudy.synthesis.lmi.hinfsyn_lmi_discrete`, in the same child).
 
 ``method="auto"`` (default) takes the fastest route that gives a certified controller at the
 requested level: Riccati on a regular problem, the regularized sweep on a singular one, the LMI
@@ -25,9 +26,11 @@ when the Riccati route fails, times out or cannot reach the requested level. ``"
 ``sb10dd`` (:func:`~dostudy.synthesis.riccati_discrete.riccati_hinfsyn_discrete`: the same
 verified bisection, guard and regularization; no time scaling), and the certificate below checks
 the closed loop in the unit circle (:func:`~dostudy.lti.discrete.is_schur`), the norm over the
-unit circle and the resolution on ``z = e^{j theta}``. The discrete LMI route is not implemented
-yet: ``method="lmi"`` raises :class:`~dostudy.errors.InvalidParameterError` and ``"auto"`` has no
-LMI fallback (the failure lists the Riccati attempts).  Measured on the paper's HDD problem in
+unit circle and the resolution on ``z = e^{j theta}``. The LMI route is
+:func:`~dostudy.synthesis.lmi.hinfsyn_lmi_discrete` (the discrete projected LMIs of Gahinet &
+Apkarian 1994 and the discrete change-of-variables LMI of Scherer, Gahinet & Chilali 1997; no
+rank assumption): ``method="lmi"`` forces it and ``"auto"`` falls back to it when the discrete
+Riccati route fails, as in continuous time.  Measured on the paper's HDD problem in
 discrete time (ZOH plant, Tustin weights; ``data/benchmarks/synthesis_entry.md``, medians of 7):
 ``"auto"`` takes the regularized sb10dd route at ``eps = 1e-5`` in 71 ms at 26.4 kHz (verified
 gamma 2.98540, +0.004 % of 2.98528, the optimum of the same problem mapped to continuous time by
@@ -95,7 +98,7 @@ from ..errors import (
 from ..lti.discrete import equivalent_abscissa, is_schur, sigma_max_unit_circle, spectral_radius
 from ..lti.hinfnorm import hinf_norm, sigma_max, spectral_abscissa
 from ..lti.realize import balance_arrays
-from .lmi import LmiOptions, hinfsyn_lmi, make_options
+from .lmi import LmiOptions, hinfsyn_lmi, hinfsyn_lmi_discrete, make_options
 from .lmi.options import is_regular
 from .plant import GeneralizedPlant
 
@@ -578,7 +581,8 @@ def _dumps(obj) -> bytes:
 def _lmi_child(conn, G, options):
     try:
         try:
-            payload = ("ok", hinfsyn_lmi(G, options=options))
+            route = hinfsyn_lmi_discrete if G.is_discrete else hinfsyn_lmi
+            payload = ("ok", route(G, options=options))
         except BaseException as exc:  # report everything to the parent
             payload = ("exc", type(exc).__name__, str(exc))
         try:
@@ -598,7 +602,8 @@ def _error_of(name: str, message: str) -> Exception:
 
 
 def _lmi_guarded(G: GeneralizedPlant, options: LmiOptions, timeout: float):
-    """:func:`hinfsyn_lmi` in a forked child; raise its error, or :class:`SynthesisError` on a timeout."""
+    """:func:`hinfsyn_lmi` (a discrete ``G``: :func:`hinfsyn_lmi_discrete`) in a forked child; raise its
+    error, or :class:`SynthesisError` on a timeout."""
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     parent, child = ctx.Pipe(duplex=False)
     proc = ctx.Process(target=_lmi_child, args=(child, G, options), daemon=True)
@@ -692,7 +697,8 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
     A discrete-time plant (``dt > 0`` or ``True``) takes the discrete Riccati route (SLICOT
     ``sb10dd``, :func:`~dostudy.synthesis.riccati_discrete.riccati_hinfsyn_discrete`; regularized
     if singular) and discrete certificates (closed loop Schur, norm over the unit circle); its LMI
-    route is not implemented yet (``method="lmi"`` raises, ``"auto"`` has no fallback).
+    route is :func:`~dostudy.synthesis.lmi.hinfsyn_lmi_discrete` (forced by ``method="lmi"``, the
+    fallback of ``"auto"``).
 
     Parameters
     ----------
@@ -740,8 +746,7 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
     Raises
     ------
     InvalidParameterError
-        An unknown ``method`` or ``sweep``, ``gamma`` with ``suboptimality``, or a bad value;
-        ``method="lmi"`` on a discrete-time plant (not implemented yet).
+        An unknown ``method`` or ``sweep``, ``gamma`` with ``suboptimality``, or a bad value.
     ModelError, NotStabilizableError
         Not a partitioned plant; ``(A, B2)`` not stabilizable or ``(C2, A)`` not detectable (for a
         discrete plant: the modes with ``|z| >= 1``).
@@ -784,11 +789,6 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
                 resolution_rtol=resolution_rtol,
                 lmi_options=make_options(lmi_options, **over))  # validated before any solve
     G = _as_plant(P, nmeas, ncon)
-    if G.is_discrete and method == "lmi":
-        raise InvalidParameterError(
-            f"method='lmi' on a discrete-time plant (dt={G.dt!r}): the discrete LMI route (discrete "
-            "bounded-real lemma) is not implemented yet; use method='auto' or 'riccati' (SLICOT sb10dd)"
-        )
     G.check_assumptions()
     regular = is_regular(G)
     ric_route = "riccati" if regular else "riccati_regularized"
@@ -808,9 +808,6 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
             skipped.append((ric_route, st.reason))
     if method == "riccati":
         skipped.append(("lmi", "method='riccati' forces the Riccati route"))
-    elif G.is_discrete:
-        skipped.append(("lmi", "discrete-time plant: the discrete LMI route (discrete bounded-real lemma) is "
-                               "not implemented yet"))
     elif stages and stages[-1].chosen is not None:
         c = stages[-1].chosen
         skipped.append(("lmi", f"not needed: the {ric_route} route gave a certified controller (verified "
@@ -823,7 +820,7 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
             skipped.append(("lmi", st.reason))
     chosen = stages[-1].chosen if stages else None
     if chosen is None:
-        raise _no_controller(method, stages, skipped, G.is_discrete)
+        raise _no_controller(method, stages, skipped)
     K = chosen.K
     kp = np.linalg.eigvals(np.asarray(K.A, dtype=float)) if K.nstates else np.zeros(0)
     fastest, fastest_z, dt = (float(np.max(np.abs(kp))) if kp.size else 0.0), math.nan, 0.0
@@ -855,16 +852,13 @@ def _fastest_discrete_pole(kp: np.ndarray, dt: float) -> tuple[float, float]:
     return float(freq[k]), float(abs(kp[k]))
 
 
-def _no_controller(method: str, stages: list[_Stage], skipped, discrete: bool = False) -> Exception:
+def _no_controller(method: str, stages: list[_Stage], skipped) -> Exception:
     """The error when no route gave a certified controller: every reason, and what to try."""
     tried = "; ".join(f"{r}: {why}" for r, why in skipped if any(s.route == r for s in stages))
     hint = ("try: a larger gamma or suboptimality; other eps_values (larger ones are better conditioned, "
             "smaller ones reach lower levels); a larger timeout")
-    if discrete:
-        hint += " (discrete-time plant: the discrete LMI route is not implemented yet, no fallback)"
-    else:
-        hint += ("; method='auto'" if method != "auto" else
-                 "; method='lmi' with lmi_options (e.g. max_suboptimality)")
+    hint += ("; method='auto'" if method != "auto" else
+             "; method='lmi' with lmi_options (e.g. max_suboptimality)")
     msg = f"no certified controller (method={method!r}): {tried}. {hint}"
     produced = any(c.K is not None for s in stages for c in s.candidates)
     last = next((s.last_error for s in reversed(stages) if s.last_error is not None), None)

@@ -232,7 +232,7 @@ class TestHDD:
         else:
             assert r.route == "riccati_regularized" and not r.regular and r.epsilon == 1e-5
             assert "D21 rank 0" in r.reason("riccati")
-        assert r.reason("lmi").startswith("discrete-time plant") and "not implemented yet" in r.reason("lmi")
+        assert r.reason("lmi").startswith("not needed: the " + r.route)  # the LMI is the fallback
         assert [route for route, _ in r.times] == [r.route]
         assert all(c.freq_scale is None for c in r.candidates)  # no time scaling in discrete time
         _independent_checks(G, r)
@@ -299,11 +299,16 @@ class TestHDD:
         assert s.verified_gamma <= s.level * (1 + H.CERT_RTOL)
         _independent_checks(G, s)
 
-    def test_lmi_is_refused_with_a_typed_error(self, problems):
+    def test_lmi_forced_runs_the_discrete_lmi_route(self, problems, auto):
+        # method="lmi" on a discrete plant: hinfsyn_lmi_discrete in the guarded child (measured: verified
+        # 2.98746, +0.07 % of the Riccati route's 2.98540); the continuous hinfsyn_lmi refuses the plant
         G = problems[(TS_26K4, False)][0]
-        with pytest.raises(InvalidParameterError, match="discrete LMI route .* not implemented yet"):
-            hinfsyn(G, method="lmi")
-        with pytest.raises(ModelError, match="not implemented yet"):
+        r = hinfsyn(G, method="lmi")
+        assert r.route == "lmi" and r.K.dt == TS_26K4 and "method='lmi'" in r.reason("riccati_regularized")
+        _independent_checks(G, r)
+        ric = auto[(TS_26K4, False)].verified_gamma
+        assert ric * (1 - 1e-4) <= r.verified_gamma <= ric * (1 + 1e-3)
+        with pytest.raises(ModelError, match="hinfsyn_lmi_discrete"):
             hinfsyn_lmi(G)
 
     def test_riccati_forced(self, problems, auto):
@@ -344,8 +349,9 @@ class TestWrongCertificates:
         monkeypatch.setattr(RD, "riccati_hinfsyn_discrete", claims_k)
         with pytest.raises(VerificationError, match="not Schur"):
             hinfsyn(Gs, 1, 1, method="riccati")
-        with pytest.raises(VerificationError, match="not implemented yet"):  # auto: no LMI to fall back on
-            hinfsyn(Gs, 1, 1)
+        r = hinfsyn(Gs, 1, 1)  # auto: the discrete LMI route is the fallback
+        assert r.route == "lmi" and "not Schur" in r.reason("riccati")
+        assert is_schur(np.asarray(G.lft(r.K).A)) and r.verified_gamma <= r.gamma * (1 + H.CERT_RTOL)
 
     def test_a_hurwitz_certificate_would_fail_the_hdd_tests(self, problems, monkeypatch):
         # the mutation of certify's stability test to the continuous one: no controller is certified
@@ -435,8 +441,8 @@ class TestRiccatiDiscrete:
         monkeypatch.setattr(R, "_require_slycot", missing)
         with pytest.raises(OptionalDependencyError, match="slycot"):
             hinfsyn(_small_discrete_plant(), 1, 1, method="riccati")
-        with pytest.raises(VerificationError, match="slycot"):  # auto: nothing to fall back on
-            hinfsyn(_small_discrete_plant(), 1, 1)
+        r = hinfsyn(_small_discrete_plant(), 1, 1)  # auto: the discrete LMI route needs no slycot
+        assert r.route == "lmi" and "slycot" in r.reason("riccati")
 
 
 # --------------------------------------------------------------------------------------
