@@ -59,8 +59,10 @@ it is (size ``4 n + nw + nz``)::
     PsiB = [[B1 + B2 Dhat D21], [X B1 + Bhat D21]]
     PsiC = [C1 Y + D12 Chat, C1 + D12 Dhat C2],   Dcl = D11 + D12 Dhat D21
 
-At fixed gamma the objective is the conditioning one of the continuous design solve: minimize
-``t`` with ``X, Y <= t I`` and ``[[X - mu I, I], [I, Y]] >= 0``.
+At fixed gamma it keeps the coupling margin ``[[X - mu I, I], [I, Y]] >= 0`` of the continuous
+design solve but is solved *centered* (no objective), the conditioning objective of the continuous
+route (minimize ``t`` with ``X, Y <= t I``) being the fallback: in discrete time that objective
+stalls near the optimum (:func:`solve_change_of_variables_discrete` has the measurements).
 
 **Controller poles** are recorded as ``z`` (``fastest_controller_pole_z``: the modulus of the
 pole counted as fastest) and by their continuous equivalent ``|ln z| / dt`` [rad/s]
@@ -182,16 +184,21 @@ def solve_projected_min_gamma_discrete(S: ScaledPlant, strict: float, opts):
 
 def solve_change_of_variables_discrete(S: ScaledPlant, gamma, mu: float, strict: float, opts,
                                        minimize_gamma: bool = False):
-    """The discrete change-of-variables LMI at fixed gamma (conditioning objective), or minimizing it.
+    """The discrete change-of-variables LMI at fixed gamma (centered solve), or minimizing it.
 
     The LMI of the module docstring (Scherer, Gahinet & Chilali 1997, discrete time), of size
-    ``4 n + nw + nz``, ``>= strict I``. At fixed gamma: minimize ``t`` with ``X, Y <= t I`` and
-    ``[[X - mu I, I], [I, Y]] >= 0`` (the conditioning objective of the continuous design solve),
-    tried once with the requested Clarabel options; if that solve fails, the same LMI with the
-    coupling margin is solved with no objective (the interior-point method then returns a point
-    well inside the feasible set: measured on the discrete HDD problem at 0.1 % above gamma_opt,
-    where the conditioning objective stalls, it verifies 0.07 % above the Riccati optimum), with
-    the fallback options; ``outcome.failed_tries`` then starts with the failed objective.
+    ``4 n + nw + nz``, ``>= strict I``, with the coupling margin ``[[X - mu I, I], [I, Y]] >= 0``
+    of the continuous design solve. At fixed gamma it is solved **centered**: with no objective,
+    so the interior-point method returns a point well inside the feasible set (away from the
+    boundary where ``I - X Y`` and the controller degenerate). Only if that fails is the
+    conditioning objective of the continuous route tried (minimize ``t`` with ``X, Y <= t I``);
+    ``outcome.failed_tries`` then starts with the failed centered solve. The order is the reverse
+    of the continuous route because, measured in discrete time, the conditioning objective stalls
+    (Clarabel ``InsufficientProgress`` with every fallback option) on the discrete HDD problem at
+    every level up to 0.8 % above gamma_opt, and on a 9-state random plant of the property test it
+    returned after 41 iterations (4 s) an inaccurate point whose controller does not stabilize;
+    the centered solve of the same LMI takes 15-20 iterations and verifies, on the HDD problem at
+    26.4 kHz, 2.98746 at 0.1 % above gamma_opt (+0.07 % of the Riccati route).
     With ``minimize_gamma``: minimize gamma.
 
     Returns
@@ -228,20 +235,15 @@ def solve_change_of_variables_discrete(S: ScaledPlant, gamma, mu: float, strict:
         outcome = solve_clarabel(cp.Problem(cp.Minimize(g), cons), opts)
     else:
         cons.append(sym(cp.bmat([[X - mu * I, I], [I, Y]])) >> 0)
-        t = cp.Variable(name="t")
-        # the conditioning objective, with the requested options only: near the optimum of a
-        # singular problem (the discrete HDD problem at 0.1 % above gamma_opt) Clarabel stalls on
-        # it with every option set (status InsufficientProgress), while the same constraints
-        # without an objective solve in 15-20 iterations
-        outcome = solve_clarabel(cp.Problem(cp.Minimize(t), cons + [X << t * I, Y << t * I]), opts,
-                                 fallbacks=False)
+        # centered: no objective (see the docstring for why not the conditioning objective first)
+        outcome = solve_clarabel(cp.Problem(cp.Minimize(0), cons), opts)
         if not outcome.solved:
             first = outcome
-            outcome = solve_clarabel(cp.Problem(cp.Minimize(0), cons), opts)
+            t = cp.Variable(name="t")
+            outcome = solve_clarabel(cp.Problem(cp.Minimize(t), cons + [X << t * I, Y << t * I]), opts)
             outcome = replace(outcome, solve_time=first.solve_time + outcome.solve_time, failed_tries=(
-                f"conditioning objective: {first.status} ({'; '.join(first.failed_tries) or 'no detail'}); "
-                "solved as a centered feasibility problem (same LMI and coupling margin, no objective)",
-                *outcome.failed_tries))
+                f"centered solve: {first.status} ({'; '.join(first.failed_tries) or 'no detail'}); "
+                "solved with the conditioning objective (minimize t, X, Y <= t I)", *outcome.failed_tries))
     if not outcome.solved or X.value is None:
         return outcome, None
     vals = dict(X=X.value, Y=Y.value, Ah=Ah.value, Bh=Bh.value, Ch=Ch.value, Dh=Dh.value,
