@@ -35,7 +35,10 @@ discrete time (ZOH plant, Tustin weights; ``data/benchmarks/synthesis_entry.md``
 ``"auto"`` takes the regularized sb10dd route at ``eps = 1e-5`` in 71 ms at 26.4 kHz (verified
 gamma 2.98540, +0.004 % of 2.98528, the optimum of the same problem mapped to continuous time by
 the exact bilinear map) and 70 ms at 50 kHz (3.15057, +0.004 %); with the noise weight (regular)
-plain sb10dd, 74 / 76 ms.
+plain sb10dd, 74 / 76 ms. ``method="lmi"`` (this machine, one BLAS thread, medians of 5 calls
+outside the tests): gamma_opt 2.98530 / 3.15048 (+0.0008 % / +0.0009 % of the bilinear optima
+2.98528 / 3.15046), verified controllers 2.98746 in 0.60 s at 26.4 kHz and 3.15260 in 1.15 s at
+50 kHz (+0.07 % / +0.06 % of the Riccati route).
 
 **Certificate.** Whatever the route, the returned controller passed the same check, made here
 and not by the route: the closed loop of the *original* plant is rebuilt with

@@ -160,8 +160,8 @@ def test_the_regular_hdd_gamma_minimization_against_sb10dd():
 @pytest.mark.parametrize("dt", RATES)
 def test_hdd_against_the_bilinear_map(hdd, dt):
     G, r = hdd[dt]
-    ref = _bilinear_optimum(G)  # 2.98528 at 26.4 kHz, 3.15044 at 50 kHz
-    assert abs(r.gamma_opt / ref - 1) < 2e-3  # measured: +7e-6, +1e-5
+    ref = _bilinear_optimum(G)  # 2.98528 at 26.4 kHz, 3.15046 at 50 kHz
+    assert abs(r.gamma_opt / ref - 1) < 2e-3  # measured: +7.6e-6, +8.8e-6
     assert ref * (1 - 1e-5) <= r.gamma <= ref * (1 + 2e-3)  # measured: +7e-4, +7e-4
     assert not r.diagnostics.regular and r.diagnostics.suboptimality == 1e-3
 

@@ -3,7 +3,9 @@
 The Q filter of Kim & Suh (2020) is "the H-infinity (LMI) dynamic output feedback
 controller of (12)" (eq. 13). This module solves that synthesis for any
 continuous-time generalized plant, MIMO included, with no rank assumption on
-``D12``/``D21`` (the HDD problem has ``D21 = 0``: it is *singular*):
+``D12``/``D21`` (the HDD problem has ``D21 = 0``: it is *singular*); a discrete-time plant
+goes through the same stages with the discrete LMIs (:func:`hinfsyn_lmi_discrete`, module
+:mod:`.discrete`). The continuous route:
 
 1. **Loop shifting** (exact): ``D22`` is removed, the controller ``Kt`` is designed
    for the plant with ``D22 = 0`` and ``K = Kt (I + D22 Kt)^-1`` is returned.
