@@ -3,7 +3,9 @@
 The Q filter of Kim & Suh (2020) is "the H-infinity (LMI) dynamic output feedback
 controller of (12)" (eq. 13). This module solves that synthesis for any
 continuous-time generalized plant, MIMO included, with no rank assumption on
-``D12``/``D21`` (the HDD problem has ``D21 = 0``: it is *singular*):
+``D12``/``D21`` (the HDD problem has ``D21 = 0``: it is *singular*); a discrete-time plant
+goes through the same stages with the discrete LMIs (:func:`hinfsyn_lmi_discrete`, module
+:mod:`.discrete`). The continuous route:
 
 1. **Loop shifting** (exact): ``D22`` is removed, the controller ``Kt`` is designed
    for the plant with ``D22 = 0`` and ``K = Kt (I + D22 Kt)^-1`` is returned.
@@ -52,10 +54,13 @@ Package layout (the driver :func:`hinfsyn_lmi` runs the stages in this order):
 * :mod:`.ladder` -- the ladder of ``(gamma, mu)`` levels and one design attempt;
 * :mod:`.driver` -- :func:`hinfsyn_lmi`, which reads as that list;
 * :mod:`.lmis` -- the cvxpy problems and the Clarabel solve with its fallbacks;
+* :mod:`.discrete` -- :func:`hinfsyn_lmi_discrete`, the same stages for a discrete-time plant
+  (the discrete projected and change-of-variables LMIs; no frequency scaling);
 * :mod:`.result` -- :class:`HinfSynResult` and its immutable diagnostics
   (:class:`SynthesisDiagnostics`, :class:`Attempt`, :class:`GammaStep`, :class:`Conditioning`).
 """
 
+from .discrete import hinfsyn_lmi_discrete
 from .driver import hinfsyn_lmi
 from .options import (
     LARGE_PROBLEM_STATES,
@@ -70,6 +75,7 @@ from .result import Attempt, Conditioning, GammaStep, HinfSynResult, SynthesisDi
 
 __all__ = [
     "hinfsyn_lmi",
+    "hinfsyn_lmi_discrete",
     "HinfSynResult",
     "LmiOptions",
     "ResolvedLmiOptions",
