@@ -39,8 +39,9 @@ process around the whole call (its forked children included). It writes
 Discrete-time rows (issue 9, item 4): the same HDD problems at 26.4 kHz (the NSS HDD benchmark's
 sample time, 37.88 us) and at 50 kHz (:func:`hdd_discrete`: ``P`` by ZOH, the weights by Tustin
 with the prewarping rule of :func:`tustin_weight`), ``method="auto"``, ``"riccati"`` and
-``"lmi"``; the best known gamma is the optimum of the same problem mapped to continuous time by the exact bilinear map (which preserves the H-infinity norm
-and stability) and solved by the continuous verified Riccati bisection (:func:`_cayley_reference`).
+``"lmi"``; the best known gamma is the optimum of the same problem mapped to continuous time by
+the exact bilinear map (which preserves the H-infinity norm and stability) and solved by the
+continuous verified Riccati bisection (:func:`_cayley_reference`).
 The fastest controller pole is reported as ``|z|`` and as its equivalent continuous frequency
 ``|ln z| / dt`` [rad/s].
 """
@@ -80,7 +81,7 @@ ENTRY_METHODS = ("auto", "riccati", "lmi")
 #: Issue 9 targets of the HDD problem: ``method="auto"`` median time [s] and the best known gamma.
 ENTRY_TARGET_TIME = 0.050
 BEST_KNOWN_HDD = 3.0858
-#: The methods of the discrete rows (``"lmi"``: the discrete LMI route, :mod:`dostudy.synthesis.lmi.discrete`).
+#: The methods of the discrete rows (``"lmi"``: the route of :mod:`dostudy.synthesis.lmi.discrete`).
 DISCRETE_ENTRY_METHODS = ("auto", "riccati", "lmi")
 #: The discrete rows: (label, sample time [s]); 37.88 us is the NSS HDD benchmark's (26.4 kHz).
 DISCRETE_RATES = (("26k4", 37.88e-6), ("50k", 20e-6))
