@@ -1,4 +1,4 @@
-"""H-infinity output-feedback synthesis by LMIs (cvxpy + Clarabel), with independent verification.
+"""H-infinity output-feedback synthesis by LMIs (Clarabel, or a structured interior-point method), verified.
 
 The Q filter of Kim & Suh (2020) is "the H-infinity (LMI) dynamic output feedback
 controller of (12)" (eq. 13). This module solves that synthesis for any
@@ -29,13 +29,18 @@ goes through the same stages with the discrete LMIs (:func:`hinfsyn_lmi_discrete
    checked Hurwitz and its H-infinity norm recomputed with
    :func:`dostudy.lti.hinfnorm.hinf_norm`; it must not exceed the design bound.
 
-Cost: Clarabel factors the dense Hessian block of every PSD cone (dimension ``k (k + 1) / 2``
-for a ``k x k`` LMI, ``k = 2 n`` for the coupling LMI), so one interior-point iteration costs
-about ``n^6``; measured on this project's 2-core machine (one thread), the gamma minimization
-takes 0.01 s per iteration at 12 states, 0.25-0.45 s at 24 and about 7 s at 48 (large-problem
-settings below), so 48 states take minutes, not the 60 s of the target. Above
-``large_problem_states`` states the defaults therefore switch to the supernodal ``faer`` KKT
-solver, no re-balancing re-solves and tolerances 1e-8 (see :class:`LmiOptions`).
+Cost and backends (``LmiOptions.backend``): Clarabel factors the dense Hessian block of every PSD
+cone (dimension ``k (k + 1) / 2`` for a ``k x k`` LMI, ``k = 2 n`` for the coupling LMI), so one of
+its interior-point iterations costs about ``n^6``: measured on this project's 2-core machine (one
+thread), 0.01 s per iteration at 12 states, 0.25-0.45 s at 24 and about 7 s at 48, minutes per solve
+at 48 states. Above ``large_problem_states`` (16) states the default backend is therefore this
+project's structure-exploiting interior-point method (:mod:`.ipm`, the problems in
+:mod:`.structured`): it forms the Newton system from Kronecker products of the LMIs' congruence
+terms, works on ``X, Y`` alone for gamma (the projected LMIs), and finds the controller variables in
+a second solve with ``X, Y`` fixed. Measured (random S/KS plants, ``data/benchmarks``): 1.8 s
+against Clarabel's 29 s at 24 states, about a minute at 48 states, five minutes at 64. Clarabel
+stays the reference route (the paper's results, every plant up to 16 states), and the two are
+cross-checked in ``tests/synthesis/test_lmi_structured.py``.
 
 At the exact optimum the singular HDD problem is only approached as ``X -> inf``
 (controllers with poles at 1e7 rad/s and more, solvers report "inaccurate"): the
@@ -54,6 +59,7 @@ Package layout (the driver :func:`hinfsyn_lmi` runs the stages in this order):
 * :mod:`.ladder` -- the ladder of ``(gamma, mu)`` levels and one design attempt;
 * :mod:`.driver` -- :func:`hinfsyn_lmi`, which reads as that list;
 * :mod:`.lmis` -- the cvxpy problems and the Clarabel solve with its fallbacks;
+* :mod:`.ipm`, :mod:`.structured` -- the structure-exploiting backend and its problems;
 * :mod:`.discrete` -- :func:`hinfsyn_lmi_discrete`, the same stages for a discrete-time plant
   (the discrete projected and change-of-variables LMIs; no frequency scaling);
 * :mod:`.result` -- :class:`HinfSynResult` and its immutable diagnostics

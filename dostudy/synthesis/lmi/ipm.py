@@ -28,6 +28,11 @@ Problem (:class:`LmiProblem`)::
 with ``x`` the stacked coordinates of the matrix variables (a symmetric ``p x p`` variable has
 its upper triangle as coordinates, a rectangular one its column-major ``vec``) and of the scalar
 variables. Every iteration is bounded (``max_iter``) and the whole solve by ``time_limit`` [s].
+
+This module is longer than 600 lines because the problem description, the Kronecker assembly of
+the Schur complement and the iteration that uses it are one algorithm with one set of index
+conventions (the coordinates of symmetric and rectangular variables); split, each part would have
+to restate them.
 """
 
 from __future__ import annotations

@@ -12,7 +12,12 @@
    plant rebuilt and measured), until one passes.
 
 The stages take :class:`~.options.ResolvedLmiOptions` (from :meth:`LmiOptions.resolve
-<.options.LmiOptions.resolve>`) and return frozen records.
+<.options.LmiOptions.resolve>`) and return frozen records. The backend option picks who solves the
+conic problems of stages 3 and 4 (Clarabel, :mod:`.lmis`; or the structured solver, :mod:`.structured`).
+
+This module is longer than 600 lines because each stage keeps its record type, its checks and
+its typed errors next to it, and the stages are shared by the continuous and discrete routes
+(:mod:`.discrete` calls ``partition``, ``minimize_gamma`` and ``reconstruct``).
 """
 
 from __future__ import annotations
