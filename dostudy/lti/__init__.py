@@ -8,7 +8,9 @@ One home per concept, in [rad/s] (the unit of the formulas):
 * :mod:`.margins` -- the one margin engine (crossovers, gain/phase and modulus margins);
 * :mod:`.hinfnorm` -- the H-infinity norm (Hamiltonian level sets) and stability tests;
 * :mod:`.discrete` -- the discrete-time H-infinity norm (bilinear map, unit-circle pencil) and
-  stability in the unit circle (``hinf_norm`` dispatches there for ``dt > 0``).
+  stability in the unit circle (``hinf_norm`` dispatches there for ``dt > 0``);
+* :mod:`.sampling` -- the exact ZOH model with a (fractional) input delay and the exact
+  sampled-data response of a continuous plant behind a ZOH, on and between the samples.
 
 This layer imports nothing of dostudy but :mod:`dostudy.errors` and :mod:`dostudy.validation`.
 """
@@ -37,6 +39,7 @@ from .realize import (
     row_realization,
     ss_relative_degree,
 )
+from .sampling import SampleDelay, SampledResponse, delay_in_samples, zoh_sampled_response, zoh_with_delay
 
 __all__ = [
     "as_siso_tf",
@@ -74,4 +77,9 @@ __all__ = [
     "realize",
     "row_realization",
     "ss_relative_degree",
+    "SampleDelay",
+    "SampledResponse",
+    "delay_in_samples",
+    "zoh_sampled_response",
+    "zoh_with_delay",
 ]

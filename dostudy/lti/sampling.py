@@ -1,0 +1,350 @@
+"""Zero-order-hold sampling of a continuous plant with an input delay, and its sampled-data truth.
+
+A continuous model ``x' = A x + B v``, ``y = C x + D v`` is driven through a zero-order hold
+and an input delay ``delay`` [s]: ``v(t) = u[k]`` for ``k dt <= t - delay < (k + 1) dt``
+(``v = 0`` before ``delay``).  The delay is split into whole samples and a fraction,
+
+``delay = n dt + tau``,  ``n = 0, 1, 2, ...``,  ``0 <= tau < dt``   (:func:`delay_in_samples`).
+
+Over one sample ``[k dt, (k + 1) dt)`` the delayed input holds ``u[k-n-1]`` during the first
+``tau`` seconds and ``u[k-n]`` during the remaining ``dt - tau``, so the exact sampled model is
+(Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, sec. 4.3.4; the NSS HDD
+benchmark facts sheet, sec. 3)::
+
+    x[k+1] = Phi x[k] + Gamma1 w[k-1] + Gamma0 w[k],     w[k] = u[k-n]
+    Phi    = e^{A dt}
+    Gamma0 = int_0^{dt-tau} e^{A s} ds B
+    Gamma1 = e^{A (dt-tau)} int_0^{tau} e^{A s} ds B
+
+with one extra state (per input) holding ``w[k-1]`` when ``tau > 0`` and ``n`` unit delays
+(per input) in front.  Each pair ``(e^{A h}, int_0^h e^{A s} ds B)`` comes from ONE matrix
+exponential of the augmented matrix ``[[A, B], [0, 0]] h`` (Van Loan); no quadrature.
+
+:func:`zoh_sampled_response` is the sampled-data truth used to check the model: it steps the
+*continuous* state over sub-intervals of each sample (the intersample grid, split where the
+delayed input switches) and so also returns the output between the samples.  It lives here,
+beside :func:`zoh_with_delay`, because both are the one home of "a continuous plant behind a
+ZOH with an input delay" (the delay split, the hold convention ``v = u[k]`` on
+``[k dt + delay, (k + 1) dt + delay)``); :mod:`dostudy.simulation` runs closed loops that have
+already been discretized and sits above ``servo`` in the layering, where the models layer
+could not use it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy import linalg
+
+from ..errors import ImproperModelError, InvalidParameterError, ModelError, SimulationError
+from ..validation import check_finite, check_int, check_positive
+
+__all__ = ["SampleDelay", "delay_in_samples", "zoh_with_delay", "SampledResponse", "zoh_sampled_response"]
+
+#: Relative distance ``|delay/dt - round(delay/dt)|`` under which a delay counts as whole samples.
+WHOLE_SAMPLE_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class SampleDelay:
+    """An input delay expressed in samples: ``delay = (samples + fraction) dt``.
+
+    Attributes
+    ----------
+    delay : float
+        Input delay [s], ``>= 0``.
+    dt : float
+        Sample time [s], ``> 0``.
+    samples : int
+        Whole samples ``n = floor(delay / dt)`` (the extra unit delays ``z^-n``).
+    fraction : float
+        Fractional part ``rho = tau / dt`` in ``[0, 1)`` (``0`` when the delay is within
+        ``WHOLE_SAMPLE_RTOL`` of whole samples).
+    """
+
+    delay: float
+    dt: float
+    samples: int
+    fraction: float
+
+    @property
+    def tau(self) -> float:
+        """Fractional delay ``tau = fraction dt`` [s], ``0 <= tau < dt``."""
+        return self.fraction * self.dt
+
+    @property
+    def in_samples(self) -> float:
+        """Total delay ``samples + fraction`` [samples]."""
+        return self.samples + self.fraction
+
+
+def delay_in_samples(delay: float, dt: float) -> SampleDelay:
+    """Split an input delay ``delay`` [s] into whole samples and a fraction of ``dt`` [s].
+
+    A delay within relative ``WHOLE_SAMPLE_RTOL`` of a whole number of samples is snapped to it
+    (``3 * dt`` computed in floating point is 3 samples, not 2 samples and a fraction ``1 - 1e-16``).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``dt <= 0``, ``delay < 0`` or either is NaN/inf.
+
+    Examples
+    --------
+    >>> d = delay_in_samples(10e-6, 1 / 52_800)   # NSS benchmark: Td = 10 us at Tu = Ts/2
+    >>> d.samples, round(d.fraction, 3)
+    (0, 0.528)
+    >>> delay_in_samples(3 * 0.1, 0.1).samples, delay_in_samples(3 * 0.1, 0.1).fraction
+    (3, 0.0)
+    """
+    dt = check_positive("dt", dt)
+    delay = check_finite("delay", delay)
+    if delay < 0.0:
+        raise InvalidParameterError(
+            f"delay must be >= 0 s (a causal input delay), got {delay!r}; a prediction cannot be sampled"
+        )
+    ratio = delay / dt
+    whole = round(ratio)
+    if abs(ratio - whole) <= WHOLE_SAMPLE_RTOL * max(1.0, ratio):
+        return SampleDelay(delay, dt, int(whole), 0.0)
+    n = math.floor(ratio)
+    return SampleDelay(delay, dt, int(n), float(ratio - n))
+
+
+def _continuous_arrays(sys, name: str = "sys"):
+    """``(A, B, C, D)`` of a proper continuous-time model, with typed errors."""
+    if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
+        raise ModelError(f"{name} must be a control.StateSpace or TransferFunction, got {type(sys).__name__}")
+    if sys.dt not in (0, None):
+        raise ModelError(
+            f"{name} must be continuous-time (dt=0), got dt={sys.dt!r}: it is already sampled; "
+            "give the continuous plant"
+        )
+    if isinstance(sys, control.TransferFunction):
+        for i in range(sys.noutputs):
+            for j in range(sys.ninputs):
+                num = np.trim_zeros(np.asarray(sys.num[i][j], dtype=float), "f")
+                den = np.trim_zeros(np.asarray(sys.den[i][j], dtype=float), "f")
+                if num.size > den.size:
+                    raise ImproperModelError(
+                        f"{name}[{i}, {j}] is improper (numerator degree {num.size - 1} > denominator "
+                        f"degree {den.size - 1}): a held input would give an impulsive output; "
+                        "add poles (a roll-off) first"
+                    )
+        sys = control.ss(sys)
+    n = sys.nstates
+    arrs = (
+        np.asarray(sys.A, dtype=float).reshape(n, n),
+        np.asarray(sys.B, dtype=float).reshape(n, sys.ninputs),
+        np.asarray(sys.C, dtype=float).reshape(sys.noutputs, n),
+        np.asarray(sys.D, dtype=float).reshape(sys.noutputs, sys.ninputs),
+    )
+    for M, nm in zip(arrs, "ABCD", strict=True):
+        if not np.all(np.isfinite(M)):
+            raise InvalidParameterError(f"{name}.{nm} contains NaN or inf; give finite coefficients")
+    return arrs
+
+
+def _hold_step(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(e^{A h}, int_0^h e^{A s} ds B)`` from one exponential of ``[[A, B], [0, 0]] h``."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A * h
+    M[:n, n:] = B * h
+    E = linalg.expm(M)
+    if not np.all(np.isfinite(E)):
+        raise SimulationError(
+            f"matrix exponential overflowed over h = {h:g} s: the model has a huge unstable pole; "
+            "use a shorter sample time"
+        )
+    return E[:n, :n], E[:n, n:]
+
+
+def zoh_with_delay(sys, dt: float, delay: float = 0.0) -> control.StateSpace:
+    """Exact ZOH model of a continuous plant with an input delay (whole and fractional samples).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Proper continuous-time model (SISO or MIMO; the delay acts on every input).
+    dt : float
+        Sample time [s], ``> 0``.
+    delay : float
+        Input delay [s], ``>= 0``, any size: ``n = floor(delay/dt)`` whole samples become
+        ``n`` unit delays, the fraction ``tau = delay - n dt`` enters through
+        ``Gamma0, Gamma1`` (module docstring).
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete model with ``dt`` set.  State ``[x; w[k-1]; u[k-1]; ...; u[k-n]]``: the
+        plant state, the held input of the previous sample (only if ``tau > 0``) and the
+        delay line (only if ``n > 0``), ``m`` entries each (``m`` inputs).  Output
+        ``y[k] = C x[k] + D v(k dt)`` with ``v(k dt) = u[k-n-1]`` if ``tau > 0`` (the
+        delayed input switches ``tau`` after the sample instant) else ``u[k-n]``.
+        For ``delay = 0`` this is ``control.sample_system(sys, dt, "zoh")``.
+
+    Raises
+    ------
+    ModelError
+        ``sys`` is discrete-time or not an LTI model.
+    ImproperModelError
+        ``sys`` is an improper transfer function.
+    InvalidParameterError
+        ``dt <= 0``, ``delay < 0``, NaN/inf.
+    SimulationError
+        The matrix exponential overflowed (a huge unstable pole times ``dt``).
+
+    Examples
+    --------
+    Half a sample of delay on ``1/s`` at ``dt = 1``: ``(0.5 z + 0.5) / (z (z - 1))``.
+
+    >>> import control
+    >>> G = control.ss2tf(zoh_with_delay(control.tf([1.0], [1.0, 0.0]), 1.0, 0.5))
+    >>> [round(float(c), 12) for c in G.num[0][0]], [round(float(c), 12) for c in G.den[0][0]]
+    ([0.5, 0.5], [1.0, -1.0, 0.0])
+    """
+    A, B, C, D = _continuous_arrays(sys)
+    sd = delay_in_samples(delay, dt)
+    nx, m = B.shape
+    p = C.shape[0]
+    Phi, Gamma = _hold_step(A, B, sd.dt)
+    if sd.fraction > 0.0:
+        E0, Gamma0 = _hold_step(A, B, sd.dt - sd.tau)
+        _, G_tau = _hold_step(A, B, sd.tau)
+        Gamma1 = E0 @ G_tau
+        Af = np.block([[Phi, Gamma1], [np.zeros((m, nx)), np.zeros((m, m))]])
+        Bf = np.vstack([Gamma0, np.eye(m)])
+        Cf = np.hstack([C, D])
+        Df = np.zeros((p, m))
+    else:
+        Af, Bf, Cf, Df = Phi, Gamma, C, D
+    nd = sd.samples * m
+    if nd:
+        # w[k] = u[k-n] from the line d_j[k] = u[k-j], j = 1..n (d_1 first)
+        shift = np.zeros((nd, nd))
+        shift[m:, :-m] = np.eye(nd - m)
+        last = np.zeros((m, nd))
+        last[:, -m:] = np.eye(m)
+        nf = Af.shape[0]
+        Af = np.block([[Af, Bf @ last], [np.zeros((nd, nf)), shift]])
+        Bf = np.vstack([np.zeros((nf, m)), np.eye(nd, m)])
+        Cf = np.hstack([Cf, Df @ last])
+        Df = np.zeros((p, m))
+    inputs = getattr(sys, "input_labels", None)
+    outputs = getattr(sys, "output_labels", None)
+    return control.ss(Af, Bf, Cf, Df, sd.dt, inputs=inputs, outputs=outputs)
+
+
+@dataclass(frozen=True)
+class SampledResponse:
+    """Exact response of a continuous plant behind a ZOH with input delay, on and between samples.
+
+    Attributes
+    ----------
+    delay : SampleDelay
+        The input delay in samples.
+    oversample : int
+        Grid points per sample.
+    t : numpy.ndarray
+        Sample instants ``k dt`` [s], ``k = 0 .. N-1``.
+    y : numpy.ndarray
+        Output at ``t``, shape ``(N,)`` for one output, ``(N, p)`` otherwise.
+    t_fine : numpy.ndarray
+        Intersample grid ``j dt / oversample`` [s], ``j = 0 .. N oversample - 1``
+        (``t_fine[::oversample] == t``).
+    y_fine : numpy.ndarray
+        Output at ``t_fine`` (same layout as ``y``).
+    """
+
+    delay: SampleDelay
+    oversample: int
+    t: np.ndarray
+    y: np.ndarray
+    t_fine: np.ndarray
+    y_fine: np.ndarray
+
+
+def zoh_sampled_response(sys, u, dt: float, delay: float = 0.0, *, oversample: int = 1) -> SampledResponse:
+    """Exact sampled-data response: continuous plant, ZOH input ``u[k]``, input delay, zero initial state.
+
+    The continuous state is stepped by ``(e^{A h}, int_0^h e^{A s} ds B)`` (one augmented
+    exponential per distinct sub-interval length ``h``) over each sample split at the
+    intersample grid ``i dt / oversample`` and at ``tau`` (where the delayed input switches
+    from ``u[k-n-1]`` to ``u[k-n]``).  No discrete model is used: it is the independent truth
+    for :func:`zoh_with_delay` and shows what happens between the samples.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Proper continuous-time model.
+    u : array_like
+        Held input samples, shape ``(N,)`` (one input) or ``(N, m)``; ``u[k]`` is applied on
+        ``[k dt + delay, (k + 1) dt + delay)`` and the input is 0 before ``delay``.
+    dt : float
+        Sample time [s].
+    delay : float
+        Input delay [s], ``>= 0``.
+    oversample : int
+        Output points per sample (``>= 1``; 1 gives the sample instants only).
+
+    Returns
+    -------
+    SampledResponse
+
+    Examples
+    --------
+    The step response of ``1/(s + 1)`` with a 0.25 s delay, sampled at 0.5 s: at ``t = 0.5``,
+    ``1 - e^{-0.25}``.
+
+    >>> import control, math
+    >>> r = zoh_sampled_response(control.tf([1.0], [1.0, 1.0]), [1.0, 1.0, 1.0], 0.5, 0.25, oversample=2)
+    >>> round(float(r.y[1]), 12) == round(1 - math.exp(-0.25), 12), r.t_fine.tolist()
+    (True, [0.0, 0.25, 0.5, 0.75, 1.0, 1.25])
+    """
+    A, B, C, D = _continuous_arrays(sys)
+    sd = delay_in_samples(delay, dt)
+    M = check_int("oversample", oversample)
+    if M < 1:
+        raise InvalidParameterError(f"oversample must be >= 1 (points per sample), got {M}")
+    nx, m = B.shape
+    U = np.asarray(u, dtype=float)
+    if U.ndim == 1 and m == 1:
+        U = U[:, None]
+    if U.ndim != 2 or U.shape[1] != m or U.shape[0] == 0:
+        raise InvalidParameterError(
+            f"u must have shape (N,) for one input or (N, {m}) for {m} inputs with N >= 1, got {U.shape}"
+        )
+    if not np.all(np.isfinite(U)):
+        raise InvalidParameterError("u contains NaN or inf; give finite input samples")
+    N = U.shape[0]
+    n = sd.samples
+    # delayed held input: w[k] = u[k-n] (0 for k < n); during [k dt, k dt + tau) it is w[k-1]
+    W = np.vstack([np.zeros((n + 1, m)), U])  # W[k + 1] = w[k], W[0] = w[-1] = 0
+    # one sample's breakpoints (relative, [s]): the grid and the switch at tau
+    grid = sd.dt * np.arange(M) / M
+    cuts = np.union1d(grid, [sd.tau]) if sd.fraction > 0.0 else grid
+    keep = np.concatenate([[True], np.diff(cuts) > 1e-12 * sd.dt])
+    cuts = cuts[keep]
+    ends = np.append(cuts[1:], sd.dt)
+    steps = [_hold_step(A, B, float(h)) for h in ends - cuts]
+    late = cuts >= sd.tau - 1e-12 * sd.dt  # sub-interval holds w[k] (else w[k-1])
+    on_grid = np.isin(np.arange(cuts.size), np.searchsorted(cuts, grid - 1e-12 * sd.dt))
+    p = C.shape[0]
+    y_fine = np.empty((N * M, p))
+    x = np.zeros(nx)
+    j = 0
+    for k in range(N):
+        w_now, w_prev = W[k + 1], W[k]
+        for i, (E, G) in enumerate(steps):
+            v = w_now if late[i] else w_prev
+            if on_grid[i]:
+                y_fine[j] = C @ x + D @ v
+                j += 1
+            x = E @ x + G @ v
+    y_fine = y_fine[:, 0] if p == 1 else y_fine
+    t_fine = np.arange(N * M) * (sd.dt / M)
+    return SampledResponse(sd, M, t_fine[::M], y_fine[::M], t_fine, y_fine)
