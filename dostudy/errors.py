@@ -14,6 +14,7 @@ __all__ = [
     "NotSISOError",
     "ImproperModelError",
     "ImaginaryAxisError",
+    "UnitCircleError",
     "SynthesisError",
     "NotStabilizableError",
     "InfeasibleError",
@@ -54,6 +55,11 @@ class ImproperModelError(ModelError):
 
 class ImaginaryAxisError(ModelError):
     """A pole or zero lies on the imaginary axis where the step needs it off the axis."""
+
+
+class UnitCircleError(ImaginaryAxisError):
+    """A pole or zero of a discrete-time model lies on the unit circle (the z-plane analogue of
+    :class:`ImaginaryAxisError`, so that callers catching the latter also catch it)."""
 
 
 class SynthesisError(DostudyError):

@@ -48,13 +48,39 @@ def _trim_roundoff(num: np.ndarray, den: np.ndarray, rtol: float = 1e-10) -> np.
     return num[keep[0]:] if keep.size else np.array([0.0])
 
 
+def _trim_discrete(sys: control.StateSpace, num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """Numerator of a discrete SISO state-space model cut to its degree ``n - d`` in ``z``.
+
+    The relative degree ``d`` (the delay in samples) is the index of the first nonzero Markov
+    parameter ``C A^(d-1) B`` (:func:`.realize.ss_relative_degree`, after balancing).  The
+    frequency scaling of :func:`_trim_roundoff` does not apply in ``z``: poles at ``z = 0``
+    (delay states) make the geometric mean of the pole magnitudes meaningless, and a round-off
+    leading term left by ``ss2tf`` would put a spurious zero near ``|z| = 1e9``.
+    """
+    from .realize import ss_relative_degree  # realize imports this module
+
+    if len(num) <= 1 or not np.any(num) or sys.nstates == 0 or len(den) - 1 != sys.nstates:
+        return num
+    keep = sys.nstates - ss_relative_degree(sys) + 1
+    return num[-keep:] if 0 < keep < len(num) else num
+
+
 def _check_finite_array(name: str, arr: np.ndarray) -> None:
     if not np.all(np.isfinite(arr)):
         raise InvalidParameterError(f"{name} contains NaN or inf; give finite coefficients")
 
 
-def as_siso_tf(sys, name: str = "model") -> control.TransferFunction:
-    """Return a SISO continuous-time :class:`control.TransferFunction` equal to ``sys``.
+def as_siso_tf(sys, name: str = "model", *, allow_discrete: bool = False) -> control.TransferFunction:
+    """Return a SISO :class:`control.TransferFunction` equal to ``sys`` (continuous-time by default).
+
+    Parameters
+    ----------
+    sys : control.TransferFunction, control.StateSpace or float
+    name : str
+        Used in error messages.
+    allow_discrete : bool
+        Also accept a discrete-time model (``dt > 0`` [s] or ``dt=True``); the result keeps
+        its ``dt`` (a rational function in ``z``).
 
     Raises
     ------
@@ -63,7 +89,7 @@ def as_siso_tf(sys, name: str = "model") -> control.TransferFunction:
     InvalidParameterError
         ``sys`` contains NaN/inf.
     ModelError
-        ``sys`` is discrete-time.
+        ``sys`` is discrete-time (and ``allow_discrete`` is False).
     """
     if isinstance(sys, (int, float, np.floating, np.integer)):
         sys = control.tf([float(sys)], [1.0])
@@ -77,20 +103,26 @@ def as_siso_tf(sys, name: str = "model") -> control.TransferFunction:
             f"{name} must be SISO, got {sys.noutputs} output(s) x {sys.ninputs} input(s); "
             "select one channel, e.g. sys[0, 0]"
         )
-    if sys.dt not in (0, None):
+    dt = 0 if sys.dt is None else sys.dt
+    if dt is not True and dt == 0:
+        dt = 0
+    elif not allow_discrete:
         raise ModelError(f"{name} must be continuous-time (dt=0), got dt={sys.dt}")
     if isinstance(sys, control.StateSpace):
         for m, nm in ((sys.A, "A"), (sys.B, "B"), (sys.C, "C"), (sys.D, "D")):
             _check_finite_array(f"{name}.{nm}", np.asarray(m))
         num, den = tf_coefficients(control.ss2tf(sys))
-        num = _trim_roundoff(num, den)
-        sys = control.tf(num, den)
+        if dt == 0:
+            num = _trim_roundoff(num, den)
+        else:
+            num = _trim_discrete(sys, num, den)
+        sys = control.tf(num, den, dt)
     num, den = tf_coefficients(sys)
     _check_finite_array(f"{name} numerator", num)
     _check_finite_array(f"{name} denominator", den)
     if np.all(den == 0):
         raise InvalidParameterError(f"{name} has a zero denominator")
-    return control.tf(num, den)
+    return control.tf(num, den, dt)
 
 
 def tf_coefficients(sys) -> tuple[np.ndarray, np.ndarray]:
