@@ -1,6 +1,7 @@
 """Plant models and weights: classification (Definition 1, Table 3), eq. (15), the HDD plant, eq. (2).
 
-* :mod:`.classify` -- stability, phase, properness, the Table 3 row, ``P_n = gain B_s B_us / A``;
+* :mod:`.classify` -- stability, phase, properness, the Table 3 row, ``P_n = gain B_s B_us / A``
+  (continuous and discrete time) and the sampling zeros of a discrete model;
 * :mod:`.params` -- Tables 1 and 2 as frozen, validated parameter sets (shipped TOML files);
 * :mod:`.hdd` -- the HDD models of eqs. (24)-(26);
 * :mod:`.nss` -- the NSS HDD benchmark plants (versions 2 and 1, shipped TOML files);
@@ -16,10 +17,12 @@ from .classify import (
     ModelClass,
     ModelType,
     Properness,
+    SamplingZeros,
     classify,
     factorize,
     mirror_polynomial,
     mirrored_model,
+    sampling_zeros,
 )
 from .examples import random_plant
 from .hdd import HDDModels, hdd_models
@@ -37,6 +40,8 @@ __all__ = [
     "factorize",
     "mirror_polynomial",
     "mirrored_model",
+    "SamplingZeros",
+    "sampling_zeros",
     "random_plant",
     "HDDModels",
     "hdd_models",

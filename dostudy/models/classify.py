@@ -1,8 +1,28 @@
-"""Classification and factorization of SISO models: Definition 1, Table 3 and eq. (15).
+"""Classification and factorization of SISO models: Definition 1, Table 3 and eq. (15), in s and in z.
 
 Kim & Suh (2020): stable/unstable, minimum/non-minimum phase, strictly proper/bi-proper
 (by relative degree, Definition 1), the four rows of Table 3, the factorization
 ``P_n = gain B_s B_us / A`` (eq. 15) and the mirror ``B_bar(s) = B_us(-s)`` of eq. (16).
+
+Discrete-time models (``dt > 0`` [s])
+-------------------------------------
+The same definitions with the unit circle as the boundary: stable = every pole inside,
+minimum phase = every finite zero inside, a root with ``||z| - 1| <= tol`` is *on* the circle
+(``marginal_*``; :func:`factorize` raises :class:`~dostudy.errors.UnitCircleError`).  The
+relative degree is ``deg den - deg num`` of the rational function in ``z``: the delay in
+samples from the input to the first nonzero Markov parameter (0 = direct feed-through, 1 for
+a ZOH model without input delay, ``1 + n`` with ``n`` whole samples of delay).  Eq. (15) splits
+the zeros at the unit circle, and the mirror of eq. (16) is the reciprocal polynomial
+
+``B_bar(z) = z^m B_us(1/z)``  (``m = deg B_us``; the coefficients reversed),
+
+whose roots are ``1/conj(z_i)`` (inside the circle) for the roots ``z_i`` of ``B_us``.  This
+normalization makes ``B_us/B_bar`` all-pass with ``|B_us(e^{jw})/B_bar(e^{jw})| = 1`` for all
+``w`` and ``B_us(1)/B_bar(1) = 1`` (unit DC gain, as ``B_us(0)/B_bar(0) = 1`` in s); ``B_bar``
+is not monic, its leading coefficient is ``B_us(0) = prod(-z_i)``.
+
+:func:`sampling_zeros` separates the zeros of a sampled model into the images ``e^{z dt}``
+of the continuous zeros and the zeros created by the sampling (and the input delay).
 """
 
 from __future__ import annotations
@@ -12,8 +32,9 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
-from ..errors import ImaginaryAxisError, ImproperModelError
+from ..errors import ImaginaryAxisError, ImproperModelError, ModelError, UnitCircleError
 from ..lti.convert import as_siso_tf, tf_coefficients
 
 __all__ = [
@@ -25,11 +46,13 @@ __all__ = [
     "factorize",
     "mirror_polynomial",
     "mirrored_model",
+    "SamplingZeros",
+    "sampling_zeros",
     "IMAG_AXIS_TOL",
 ]
 
 #: Relative tolerance on ``|Re(root)| / max(1, |root|)`` under which a root counts as
-#: lying on the imaginary axis.
+#: lying on the imaginary axis; for a discrete model, on ``||root| - 1|`` (the unit circle).
 IMAG_AXIS_TOL = 1e-9
 
 
@@ -68,12 +91,38 @@ def _on_axis(roots: np.ndarray, tol: float) -> np.ndarray:
     return np.abs(roots.real) <= tol * np.maximum(1.0, np.abs(roots))
 
 
+def _on_circle(roots: np.ndarray, tol: float) -> np.ndarray:
+    return np.abs(np.abs(roots) - 1.0) <= tol
+
+
+def _siso(sys) -> tuple[np.ndarray, np.ndarray, float]:
+    """Trimmed ``(num, den)`` and the sample time [s] (0 for continuous time, 1 for ``dt=True``)."""
+    tfm = as_siso_tf(sys, allow_discrete=True)
+    num, den = tf_coefficients(tfm)
+    dt = 1.0 if tfm.dt is True else float(tfm.dt or 0.0)
+    return num, den, dt
+
+
+def _boundary(roots: np.ndarray, tol: float, dt: float) -> np.ndarray:
+    """Mask of the roots on the stability boundary: imaginary axis (dt = 0) or unit circle."""
+    if not roots.size:
+        return np.zeros(0, dtype=bool)
+    return _on_circle(roots, tol) if dt > 0 else _on_axis(roots, tol)
+
+
+def _inside(roots: np.ndarray, dt: float) -> np.ndarray:
+    """Mask of the roots in the stable region: open left half plane or open unit disc."""
+    return np.abs(roots) < 1.0 if dt > 0 else roots.real < 0
+
+
 @dataclass(frozen=True)
 class ModelClass:
     """Classification of a SISO model (Definition 1 and Table 3).
 
     ``stable`` / ``minimum_phase`` are False when a pole / zero is on the imaginary
-    axis; ``marginal_poles`` / ``marginal_zeros`` then say so.
+    axis (the unit circle for ``dt > 0``); ``marginal_poles`` / ``marginal_zeros`` then say so.
+    ``dt`` is the sample time [s] (0 for a continuous model); ``poles`` and ``zeros`` are in
+    ``z`` for a discrete model.
     """
 
     stable: bool
@@ -85,6 +134,7 @@ class ModelClass:
     zeros: np.ndarray
     marginal_poles: bool
     marginal_zeros: bool
+    dt: float = 0.0
 
     @property
     def model_type(self) -> ModelType:
@@ -102,9 +152,11 @@ def classify(sys, tol: float = IMAG_AXIS_TOL) -> ModelClass:
     Parameters
     ----------
     sys : control.TransferFunction or control.StateSpace
-        SISO continuous-time model.
+        SISO model, continuous-time or discrete-time (``dt > 0`` [s]: stability and phase
+        with respect to the unit circle, relative degree in ``z``; module docstring).
     tol : float
-        Relative tolerance for a root to count as on the imaginary axis.
+        Relative tolerance for a root to count as on the imaginary axis; for a discrete
+        model, tolerance on ``||z| - 1|`` for a root on the unit circle.
 
     Examples
     --------
@@ -113,20 +165,25 @@ def classify(sys, tol: float = IMAG_AXIS_TOL) -> ModelClass:
     >>> c = classify(control.tf([1.0, -1.0], [1.0, 3.0, 2.0]))  # (s - 1) / ((s + 1)(s + 2))
     >>> c.stable, c.minimum_phase, c.relative_degree, c.model_type.name
     (True, False, 1, 'NMP_STRICTLY_PROPER')
+
+    In ``z``: ``(z + 2) / (z (z - 0.5))`` has a zero outside the unit circle.
+
+    >>> c = classify(control.tf([1.0, 2.0], [1.0, -0.5, 0.0], 0.1))
+    >>> c.stable, c.minimum_phase, c.relative_degree, c.model_type.name
+    (True, False, 1, 'NMP_STRICTLY_PROPER')
     """
-    tfm = as_siso_tf(sys)
-    num, den = tf_coefficients(tfm)
+    num, den, dt = _siso(sys)
     d = (len(den) - 1) - (len(num) - 1)
     poles = np.roots(den) if len(den) > 1 else np.array([], dtype=complex)
     zeros = np.roots(num) if len(num) > 1 else np.array([], dtype=complex)
-    mp = _on_axis(poles, tol).any() if poles.size else False
-    mz = _on_axis(zeros, tol).any() if zeros.size else False
-    stable = bool(np.all(poles.real < 0)) and not mp
-    minimum_phase = bool(np.all(zeros.real < 0)) and not mz
+    mp = _boundary(poles, tol, dt).any()
+    mz = _boundary(zeros, tol, dt).any()
+    stable = bool(np.all(_inside(poles, dt))) and not mp
+    minimum_phase = bool(np.all(_inside(zeros, dt))) and not mz
     prop = (
         Properness.STRICTLY_PROPER if d > 0 else Properness.BIPROPER if d == 0 else Properness.IMPROPER
     )
-    return ModelClass(stable, minimum_phase, prop, d, len(den) - 1, poles, zeros, bool(mp), bool(mz))
+    return ModelClass(stable, minimum_phase, prop, d, len(den) - 1, poles, zeros, bool(mp), bool(mz), dt)
 
 
 @dataclass(frozen=True)
@@ -134,23 +191,31 @@ class Factorization:
     """``P_n = B_s B_us / A`` (eq. 15), polynomials highest power first.
 
     ``gain`` is kept separately so that ``B_s`` and ``B_us`` are monic:
-    ``P_n = gain * B_s * B_us / A``.
+    ``P_n = gain * B_s * B_us / A``.  ``dt`` [s] is 0 for polynomials in ``s``, the sample time
+    for polynomials in ``z`` (``B_s``: zeros inside the unit circle, ``B_us``: outside).
     """
 
     gain: float
     B_s: np.ndarray
     B_us: np.ndarray
     A: np.ndarray
+    dt: float = 0.0
 
 
 def factorize(sys, tol: float = IMAG_AXIS_TOL) -> Factorization:
     """Split the numerator of a SISO model into stable and unstable zeros (eq. 15).
+
+    For a discrete model (``dt > 0`` [s]) the split is at the unit circle: ``B_s`` holds the
+    zeros with ``|z| < 1``, ``B_us`` those with ``|z| > 1``.
 
     Raises
     ------
     ImaginaryAxisError
         A zero lies on the imaginary axis: it is neither stable nor mirrorable and the
         inverse of eqs. (16)-(18) does not exist. Move the zero off the axis.
+    UnitCircleError
+        (a subclass of :class:`ImaginaryAxisError`) A zero of a discrete model lies on the
+        unit circle, e.g. the sampling zero at exactly ``z = -1`` of a ZOH double integrator.
 
     Examples
     --------
@@ -160,18 +225,24 @@ def factorize(sys, tol: float = IMAG_AXIS_TOL) -> Factorization:
     >>> float(f.gain), f.B_s.round(9).tolist(), f.B_us.round(9).tolist(), f.A.tolist()
     (2.0, [1.0, 2.0], [1.0, -1.0], [1.0, 4.0, 3.0])
     """
-    tfm = as_siso_tf(sys)
-    num, den = tf_coefficients(tfm)
+    num, den, dt = _siso(sys)
     lead_den = den[0]
     zeros = np.roots(num) if len(num) > 1 else np.array([], dtype=complex)
-    if zeros.size and _on_axis(zeros, tol).any():
-        bad = zeros[_on_axis(zeros, tol)]
+    on = _boundary(zeros, tol, dt)
+    if on.any():
+        if dt > 0:
+            raise UnitCircleError(
+                f"zero(s) on the unit circle at z = {np.round(zeros[on], 6)} (| |z| - 1 | <= {tol:g}): "
+                "the all-pass based inverse (eqs. 16-18) needs every zero strictly inside or outside "
+                "the circle; change the sampling (rate, hold, delay) or move the zero off the circle"
+            )
         raise ImaginaryAxisError(
-            f"zero(s) on the imaginary axis at {np.round(bad, 6)}: the all-pass based inverse "
+            f"zero(s) on the imaginary axis at {np.round(zeros[on], 6)}: the all-pass based inverse "
             "(eqs. 16-18) needs every zero strictly inside a half plane"
         )
-    stable_z = zeros[zeros.real < 0]
-    unstable_z = zeros[zeros.real > 0]
+    inside = _inside(zeros, dt)
+    stable_z = zeros[inside]
+    unstable_z = zeros[~inside]
     B_s = np.real_if_close(np.poly(stable_z)) if stable_z.size else np.array([1.0])
     B_us = np.real_if_close(np.poly(unstable_z)) if unstable_z.size else np.array([1.0])
     return Factorization(
@@ -179,6 +250,7 @@ def factorize(sys, tol: float = IMAG_AXIS_TOL) -> Factorization:
         B_s=np.real(B_s).astype(float),
         B_us=np.real(B_us).astype(float),
         A=den / lead_den,
+        dt=dt,
     )
 
 
@@ -188,28 +260,154 @@ def mirrored_model(sys, tol: float = IMAG_AXIS_TOL) -> control.TransferFunction:
     ``B_bar(s) = B_us(-s)`` carries the mirror images of the unstable zeros, so
     ``sys = mirrored_model(sys) * B_us/B_bar`` with an all-pass ``B_us/B_bar`` of unit DC
     gain; ``1/mirrored_model(sys)`` is the all-pass based inverse of eq. (16). For a
-    minimum-phase model this is the model itself.
+    minimum-phase model this is the model itself.  For a discrete model (``dt > 0``)
+    ``B_bar(z) = z^m B_us(1/z)`` (zeros ``1/conj(z_i)``, all-pass of modulus 1 on the unit
+    circle and unit DC gain at ``z = 1``; module docstring) and the result keeps ``dt``.
 
     Raises
     ------
     ImaginaryAxisError
-        A zero on the imaginary axis (see :func:`factorize`).
+        A zero on the imaginary axis, or (:class:`~dostudy.errors.UnitCircleError`) on the
+        unit circle (see :func:`factorize`).
+
+    Examples
+    --------
+    ``(z - 2) / (z (z - 0.5))``: the zero at 2 becomes 1/2, the all-pass ``(z - 2)/(1 - 2 z)``
+    is 1 at ``z = 1``.
+
+    >>> import control
+    >>> M = mirrored_model(control.tf([1.0, -2.0], [1.0, -0.5, 0.0], 0.1))
+    >>> M.num[0][0].tolist(), M.den[0][0].tolist(), M.dt
+    ([-2.0, 1.0], [1.0, -0.5, 0.0], 0.1)
     """
     f = factorize(sys, tol)
-    return control.tf(f.gain * np.polymul(f.B_s, mirror_polynomial(f.B_us)), f.A)
+    discrete = f.dt > 0
+    B_bar = mirror_polynomial(f.B_us, discrete=discrete)
+    if discrete:
+        return control.tf(f.gain * np.polymul(f.B_s, B_bar), f.A, f.dt)
+    return control.tf(f.gain * np.polymul(f.B_s, B_bar), f.A)
 
 
-def mirror_polynomial(poly) -> np.ndarray:
-    """Coefficients of ``p(-s)`` for ``p(s)`` (highest power first): ``B_bar(s) = B_us(-s)`` of eq. (16).
+def mirror_polynomial(poly, *, discrete: bool = False) -> np.ndarray:
+    """The mirror ``B_bar`` of eq. (16) (highest power first): ``p(-s)``, or ``z^m p(1/z)`` in z.
 
-    Its roots are the mirror images ``-conj(z)`` of the roots ``z`` of ``p`` about the imaginary
-    axis.
+    Continuous (default): the coefficients of ``p(-s)``, whose roots are the mirror images
+    ``-conj(z)`` of the roots ``z`` of ``p`` about the imaginary axis.  ``discrete=True``: the
+    reciprocal polynomial ``z^m p(1/z)`` (``m = deg p``, the coefficients reversed), whose roots
+    are ``1/conj(z)`` (the mirror images about the unit circle, for real coefficients) and
+    which equals ``p`` at ``z = 1`` and in modulus on the whole unit circle.
 
     Examples
     --------
     >>> mirror_polynomial([1.0, -2.0])  # s - 2  ->  -s - 2
     array([-1., -2.])
+    >>> mirror_polynomial([1.0, -2.0], discrete=True)  # z - 2  ->  1 - 2 z (zero at 1/2)
+    array([-2.,  1.])
     """
     poly = np.asarray(poly, dtype=float)
+    if discrete:
+        return poly[::-1].copy()
     n = len(poly) - 1
     return poly * (-1.0) ** (n - np.arange(n + 1))
+
+
+@dataclass(frozen=True)
+class SamplingZeros:
+    """The zeros of a sampled model, split into images of the continuous zeros and sampling zeros.
+
+    Attributes
+    ----------
+    dt : float
+        Sample time [s] of the discrete model.
+    sampling : numpy.ndarray
+        Zeros of the discrete model (in ``z``) with no counterpart among the images
+        ``e^{z_c dt}`` of the continuous zeros ``z_c``: created by the sampling (ZOH of a
+        relative degree ``d`` plant adds ``d - 1``) and by a fractional input delay (one more).
+        Sorted by decreasing modulus.
+    intrinsic : numpy.ndarray
+        The discrete zeros matched to the continuous zeros (same order as ``mapped``).
+    mapped : numpy.ndarray
+        ``e^{z_c dt}`` of the continuous zeros; they equal ``intrinsic`` only as ``dt -> 0``
+        (ZOH maps poles exactly, zeros only approximately).
+    """
+
+    dt: float
+    sampling: np.ndarray
+    intrinsic: np.ndarray
+    mapped: np.ndarray
+
+    @property
+    def outside(self) -> np.ndarray:
+        """Sampling zeros outside the unit circle (they make the discrete model non-minimum phase)."""
+        return self.sampling[np.abs(self.sampling) > 1.0]
+
+
+def sampling_zeros(P_c, P_d, *, pole_tol: float = 1e-9) -> SamplingZeros:
+    """Zeros of a sampled model ``P_d`` that are not images ``e^{z dt}`` of the zeros of ``P_c``.
+
+    The discrete zeros are assigned one to one to the images of the finite continuous zeros
+    (minimum total distance, :func:`scipy.optimize.linear_sum_assignment`); the unassigned ones
+    are the sampling zeros.  As a guard against a ``P_d`` that is not a sample of ``P_c``, every
+    pole image ``e^{p dt}`` must be a root of the denominator ``a_d`` of ``P_d``, to the backward
+    error ``|a_d(z)| / sum_k |a_k| |z|^k <= pole_tol`` (extra poles, e.g. at ``z = 0`` for the
+    delay states, are allowed).
+
+    Parameters
+    ----------
+    P_c : control.TransferFunction or control.StateSpace
+        SISO continuous-time model, without the input delay (``e^{-s delay}`` has no zeros).
+    P_d : control.TransferFunction or control.StateSpace
+        Its discrete model (``dt > 0`` [s]), e.g. :func:`dostudy.lti.sampling.zoh_with_delay`.
+    pole_tol : float
+        Backward-error tolerance of the pole check (a 1 % error in ``dt`` on the HDD ``P_n`` at
+        26.4 kHz gives 1.2e-6, 0.1 % gives 1.2e-7).
+
+    Raises
+    ------
+    ModelError
+        ``P_c`` is discrete or ``P_d`` continuous, ``P_d`` has fewer zeros than ``P_c``, or a
+        pole image of ``P_c`` is not a pole of ``P_d`` (wrong ``dt`` or not the same plant).
+
+    Examples
+    --------
+    ZOH of ``1/s^2`` at ``dt = 0.1``: ``0.005 (z + 1) / (z - 1)^2``, one sampling zero at -1.
+
+    >>> import control
+    >>> from dostudy.lti.sampling import zoh_with_delay
+    >>> P = control.tf([1.0], [1.0, 0.0, 0.0])
+    >>> sampling_zeros(P, zoh_with_delay(P, 0.1)).sampling.round(12).tolist()
+    [-1.0]
+    """
+    cont = classify(P_c)
+    disc = classify(P_d)
+    if cont.dt != 0:
+        raise ModelError(f"P_c must be the continuous-time model (dt=0), got dt={cont.dt}")
+    if disc.dt == 0:
+        raise ModelError("P_d must be a discrete-time model (dt > 0); sample P_c first (zoh_with_delay)")
+    dt = disc.dt
+    _, den_d, _ = _siso(P_d)
+    for p in np.exp(cont.poles * dt):
+        # backward error of p as a root of den_d: insensitive to repeated poles, whose computed
+        # roots are accurate only to eps^(1/multiplicity)
+        powers = np.abs(p) ** np.arange(den_d.size - 1, -1, -1)
+        err = abs(np.polyval(den_d, p)) / float(np.sum(np.abs(den_d) * powers))
+        if not err <= pole_tol:
+            raise ModelError(
+                f"the pole image e^(p dt) = {p:.6g} of P_c is not a pole of P_d (backward error "
+                f"{err:.1e} > {pole_tol:.0e}): P_d is not a sample of P_c at dt = {dt:g} s "
+                "(check dt and the model)"
+            )
+    mapped = np.exp(cont.zeros * dt)
+    zd = disc.zeros
+    if zd.size < mapped.size:
+        raise ModelError(
+            f"P_d has {zd.size} zeros, fewer than the {mapped.size} of P_c: not a sampled model of P_c"
+        )
+    if mapped.size:
+        rows, cols = linear_sum_assignment(np.abs(mapped[:, None] - zd[None, :]))
+        intrinsic = zd[cols[np.argsort(rows)]]
+        rest = np.delete(zd, cols)
+    else:
+        intrinsic, rest = np.array([], dtype=complex), zd
+    rest = rest[np.argsort(-np.abs(rest), kind="stable")]
+    return SamplingZeros(dt, rest, intrinsic, mapped)
