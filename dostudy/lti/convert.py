@@ -48,21 +48,40 @@ def _trim_roundoff(num: np.ndarray, den: np.ndarray, rtol: float = 1e-10) -> np.
     return num[keep[0]:] if keep.size else np.array([0.0])
 
 
-def _trim_discrete(sys: control.StateSpace, num: np.ndarray, den: np.ndarray) -> np.ndarray:
+def _trim_discrete(
+    sys: control.StateSpace, num: np.ndarray, den: np.ndarray, rtol: float = 1e-10
+) -> np.ndarray:
     """Numerator of a discrete SISO state-space model cut to its degree ``n - d`` in ``z``.
 
-    The relative degree ``d`` (the delay in samples) is the index of the first nonzero Markov
-    parameter ``C A^(d-1) B`` (:func:`.realize.ss_relative_degree`, after balancing).  The
-    frequency scaling of :func:`_trim_roundoff` does not apply in ``z``: poles at ``z = 0``
-    (delay states) make the geometric mean of the pole magnitudes meaningless, and a round-off
-    leading term left by ``ss2tf`` would put a spurious zero near ``|z| = 1e9``.
+    The relative degree ``d`` (the delay in samples) is the index of the first Markov parameter
+    ``h_k = C A^(k-1) B`` (``h_0 = D``) above ``rtol`` times the largest of ``h_0 .. h_(n+1)``;
+    the leading numerator coefficient is then set to ``h_d a_0`` exactly (``a_0`` the leading
+    denominator coefficient), since ``num(z) / den(z) = sum_k h_k z^-k``.  The frequency scaling
+    of :func:`_trim_roundoff` does not apply in ``z``: poles at ``z = 0`` (delay states) make the
+    geometric mean of the pole magnitudes meaningless, and the round-off leading term that
+    ``ss2tf`` leaves for a delay line would put a spurious zero near ``|z| = 1e9``.  A genuine zero
+    of modulus ``> 1 / rtol`` relative to the others is not resolved.
     """
-    from .realize import ss_relative_degree  # realize imports this module
-
-    if len(num) <= 1 or not np.any(num) or sys.nstates == 0 or len(den) - 1 != sys.nstates:
+    n = sys.nstates
+    if len(num) <= 1 or not np.any(num) or n == 0 or len(den) - 1 != n:
         return num
-    keep = sys.nstates - ss_relative_degree(sys) + 1
-    return num[-keep:] if 0 < keep < len(num) else num
+    A, B, C, D = ss_matrices(sys)
+    h = np.empty(n + 2)
+    h[0] = D[0, 0]
+    v = B[:, 0].copy()
+    for k in range(1, n + 2):
+        h[k] = C[0] @ v
+        v = A @ v
+    big = float(np.max(np.abs(h)))
+    if not (big > 0 and np.isfinite(big)):
+        return num
+    d = int(np.flatnonzero(np.abs(h) > rtol * big)[0])
+    if d > n:
+        return num
+    out = np.array(num[-(n - d + 1):], dtype=float) if len(num) >= n - d + 1 else np.array(num, dtype=float)
+    if len(out) == n - d + 1:
+        out[0] = h[d] * den[0]
+    return out
 
 
 def _check_finite_array(name: str, arr: np.ndarray) -> None:

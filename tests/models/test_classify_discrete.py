@@ -119,6 +119,20 @@ def test_relative_degree_in_z_is_the_delay_in_samples(P, d0):
     assert classify(zoh_with_delay(P, dt, 2.3 * dt)).relative_degree == 3
 
 
+@pytest.mark.parametrize("rho", [0.0014, 0.264, 0.9, 0.99, 0.999, 2.3, 2.99])
+def test_fractional_delay_zeros_are_all_found(rho):
+    # the zero outside the circle runs from -1 (rho -> 0+) to -infinity (rho -> 1-); the
+    # numerator must keep it (no round-off trimming) and no spurious zero may appear
+    P = hdd_models().P_n
+    c = classify(zoh_with_delay(P, DT_HDD, rho * DT_HDD))
+    assert c.relative_degree == 1 + math.floor(rho) and c.zeros.size == 2
+    assert c.model_type is ModelType.NMP_STRICTLY_PROPER
+    (outer,) = c.zeros[np.abs(c.zeros) > 1]
+    assert outer.real < -1.0 and abs(outer.imag) == 0.0
+    ref = classify(zoh_with_delay(P, DT_HDD, (rho % 1.0) * DT_HDD)).zeros
+    assert_allclose(np.sort(c.zeros.real), np.sort(ref.real), rtol=1e-8, atol=0)
+
+
 def test_stability_in_z():
     c = classify(control.tf([1.0], [1.0, -1.2], 0.1))
     assert not c.stable and not c.marginal_poles and c.minimum_phase
