@@ -33,6 +33,7 @@ from scipy import linalg, signal
 from .errors import InvalidParameterError, ModelError, SimulationError
 from .lti.convert import as_ss
 from .lti.realize import diagonal_balance
+from .lti.sampling import hold_exponentials
 from .validation import check_positive
 
 __all__ = [
@@ -60,9 +61,10 @@ def discretize(sys, fs_hz: float, *, hold: str = "zoh") -> control.StateSpace:
     """Exact discretization of a continuous-time LTI model for a held input.
 
     ZOH: ``A_d = e^{A T}``, ``B_d = int_0^T e^{A t} dt B`` from
-    ``expm([[A, B], [0, 0]] T)``.  FOH (input linear between samples): the three-block
-    exponential of :func:`control.forced_response`, rewritten as a causal model with the
-    state ``xi[k] = x[k] - B_1 u[k]``.
+    ``expm([[A, B], [0, 0]] T)`` (:func:`dostudy.lti.sampling.hold_exponentials`; with an input
+    delay use :func:`dostudy.lti.sampling.zoh_with_delay`).  FOH (input linear between
+    samples): the three-block exponential of :func:`control.forced_response`, rewritten as a
+    causal model with the state ``xi[k] = x[k] - B_1 u[k]``.
 
     Parameters
     ----------
@@ -92,11 +94,8 @@ def _discretize(sys, fs_hz: float, hold: str) -> tuple[control.StateSpace, np.nd
     A, B, C, D = (np.asarray(m, dtype=float) for m in (s.A, s.B, s.C, s.D))
     n, m = B.shape
     if hold == "zoh":
-        M = np.zeros((n + m, n + m))
-        M[:n, :n] = A * T
-        M[:n, n:] = B * T
-        E = linalg.expm(M)
-        Ad, Bd, Cd, Dd = E[:n, :n], E[:n, n:], C, D
+        Ad, Bd = hold_exponentials(A, B, T)
+        Cd, Dd = C, D
         B1 = np.zeros((n, m))
     else:
         M = np.zeros((n + 2 * m, n + 2 * m))

@@ -42,7 +42,14 @@ from scipy import linalg
 from ..errors import ImproperModelError, InvalidParameterError, ModelError, SimulationError
 from ..validation import check_finite, check_int, check_positive
 
-__all__ = ["SampleDelay", "delay_in_samples", "zoh_with_delay", "SampledResponse", "zoh_sampled_response"]
+__all__ = [
+    "SampleDelay",
+    "delay_in_samples",
+    "hold_exponentials",
+    "zoh_with_delay",
+    "SampledResponse",
+    "zoh_sampled_response",
+]
 
 #: Relative distance ``|delay/dt - round(delay/dt)|`` under which a delay counts as whole samples.
 WHOLE_SAMPLE_RTOL = 1e-9
@@ -148,8 +155,17 @@ def _continuous_arrays(sys, name: str = "sys"):
     return arrs
 
 
-def _hold_step(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(e^{A h}, int_0^h e^{A s} ds B)`` from one exponential of ``[[A, B], [0, 0]] h``."""
+def hold_exponentials(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(e^{A h}, int_0^h e^{A s} ds B)`` from one exponential of ``[[A, B], [0, 0]] h`` (Van Loan).
+
+    The state transition and the input integral of a constant input held for ``h`` [s]: the one
+    home of the ZOH step (also used by :func:`dostudy.simulation.discretize`).
+
+    Raises
+    ------
+    SimulationError
+        The exponential overflowed (a huge unstable pole times ``h``).
+    """
     n, m = B.shape
     M = np.zeros((n + m, n + m))
     M[:n, :n] = A * h
@@ -211,10 +227,10 @@ def zoh_with_delay(sys, dt: float, delay: float = 0.0) -> control.StateSpace:
     sd = delay_in_samples(delay, dt)
     nx, m = B.shape
     p = C.shape[0]
-    Phi, Gamma = _hold_step(A, B, sd.dt)
+    Phi, Gamma = hold_exponentials(A, B, sd.dt)
     if sd.fraction > 0.0:
-        E0, Gamma0 = _hold_step(A, B, sd.dt - sd.tau)
-        _, G_tau = _hold_step(A, B, sd.tau)
+        E0, Gamma0 = hold_exponentials(A, B, sd.dt - sd.tau)
+        _, G_tau = hold_exponentials(A, B, sd.tau)
         Gamma1 = E0 @ G_tau
         Af = np.block([[Phi, Gamma1], [np.zeros((m, nx)), np.zeros((m, m))]])
         Bf = np.vstack([Gamma0, np.eye(m)])
@@ -330,7 +346,7 @@ def zoh_sampled_response(sys, u, dt: float, delay: float = 0.0, *, oversample: i
     keep = np.concatenate([[True], np.diff(cuts) > 1e-12 * sd.dt])
     cuts = cuts[keep]
     ends = np.append(cuts[1:], sd.dt)
-    steps = [_hold_step(A, B, float(h)) for h in ends - cuts]
+    steps = [hold_exponentials(A, B, float(h)) for h in ends - cuts]
     late = cuts >= sd.tau - 1e-12 * sd.dt  # sub-interval holds w[k] (else w[k-1])
     on_grid = np.isin(np.arange(cuts.size), np.searchsorted(cuts, grid - 1e-12 * sd.dt))
     p = C.shape[0]

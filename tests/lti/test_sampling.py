@@ -16,8 +16,8 @@ from numpy.testing import assert_allclose
 from dostudy.errors import ImproperModelError, InvalidParameterError, ModelError
 from dostudy.lti.sampling import (
     SampleDelay,
-    _hold_step,
     delay_in_samples,
+    hold_exponentials,
     zoh_sampled_response,
     zoh_with_delay,
 )
@@ -147,9 +147,9 @@ def _swapped(sys, dt, tau):
     """The model with Gamma0 and Gamma1 exchanged (a plausible bug), for the check of the check."""
     ss = control.ss(sys)
     A, B, C = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (ss.A, ss.B, ss.C))
-    Phi, _ = _hold_step(A, B, dt)
-    E0, Gamma0 = _hold_step(A, B, dt - tau)
-    Gamma1 = E0 @ _hold_step(A, B, tau)[1]
+    Phi, _ = hold_exponentials(A, B, dt)
+    E0, Gamma0 = hold_exponentials(A, B, dt - tau)
+    Gamma1 = E0 @ hold_exponentials(A, B, tau)[1]
     n = A.shape[0]
     Af = np.block([[Phi, Gamma0], [np.zeros((1, n)), np.zeros((1, 1))]])
     return control.ss(Af, np.vstack([Gamma1, [[1.0]]]), np.hstack([C, [[0.0]]]), [[0.0]], dt)
