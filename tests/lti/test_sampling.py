@@ -122,8 +122,15 @@ def step_first_order(t, a=50.0):
     return np.where(t >= 0, 1 - np.exp(-a * np.maximum(t, 0)), 0.0)
 
 
+def step_biproper(t):
+    """Closed-form step response of ``(2 s + 1) / (s + 5) = 2 - 9 / (s + 5)``, 0 for t < 0, 2 at t = 0."""
+    return np.where(t >= 0, 2.0 - 1.8 * (1 - np.exp(-5.0 * np.maximum(t, 0))), 0.0)
+
+
 EXACT_CASES = [
     ("first order", control.tf([50.0], [1.0, 50.0]), 0.01, step_first_order),
+    # feed-through: at t = k dt the delayed input is still the previous sample's (y(t<0) = 0)
+    ("bi-proper", control.tf([2.0, 1.0], [1.0, 5.0]), 0.01, step_biproper),
     ("HDD P_n", hdd_pn()[0], DT_HDD, lambda t: step_second_order(t, *hdd_pn()[1])),
     ("light mode", P_LIGHT, DT_HDD, lambda t: step_second_order(t, *LIGHT)),
 ]
