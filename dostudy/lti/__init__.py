@@ -39,7 +39,14 @@ from .realize import (
     row_realization,
     ss_relative_degree,
 )
-from .sampling import SampleDelay, SampledResponse, delay_in_samples, zoh_sampled_response, zoh_with_delay
+from .sampling import (
+    SampleDelay,
+    SampledResponse,
+    delay_in_samples,
+    hold_exponentials,
+    zoh_sampled_response,
+    zoh_with_delay,
+)
 
 __all__ = [
     "as_siso_tf",
@@ -80,6 +87,7 @@ __all__ = [
     "SampleDelay",
     "SampledResponse",
     "delay_in_samples",
+    "hold_exponentials",
     "zoh_sampled_response",
     "zoh_with_delay",
 ]

@@ -229,3 +229,20 @@ def test_the_output_between_samples_is_not_the_discrete_output():
     assert np.all(np.sign(r.y[20:]) == np.sign(r.y[20]))
     fine = r.y_fine[16 * 20 :].reshape(-1, 16)
     assert np.all(np.min(fine, axis=1) < 0.0) and np.all(np.max(fine, axis=1) > 0.0)
+
+
+def test_mimo_fractional_delay_matches_the_truth():
+    sys = control.ss([[-1.0, 2.0], [-3.0, -0.5]], [[1.0, 0.0], [0.5, 1.0]], [[1.0, 1.0], [0.0, 2.0]],
+                     [[0.0, 0.1], [0.2, 0.0]])
+    dt, delay = 0.05, 1.4 * 0.05
+    G = zoh_with_delay(sys, dt, delay)
+    assert (G.ninputs, G.noutputs, G.nstates) == (2, 2, 2 + 2 + 2)
+    u = np.random.default_rng(3).standard_normal((120, 2))
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (G.A, G.B, G.C, G.D))
+    x, y_d = np.zeros(A.shape[0]), np.empty((120, 2))
+    for k in range(120):
+        y_d[k] = C @ x + D @ u[k]
+        x = A @ x + B @ u[k]
+    r = zoh_sampled_response(sys, u, dt, delay, oversample=3)
+    assert r.y.shape == (120, 2) and r.y_fine.shape == (360, 2)
+    assert np.max(np.abs(r.y - y_d)) <= 1e-9 * np.max(np.abs(y_d))
