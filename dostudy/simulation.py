@@ -11,7 +11,8 @@ augmented matrix.  The discrete model is then run by a compiled filter:
     block row over the whole horizon with first/second-order :func:`scipy.signal.lfilter`.
 ``"sos"``
     poles ``eig(A_d)``, transmission zeros from the Rosenbrock pencil, gain fitted to the
-    exact frequency response, one cascade of second-order sections.
+    exact frequency response, one cascade of second-order sections
+    (:func:`dostudy.lti.sections.cascade_sections`, shared with the filter export).
 ``"loop"``
     the plain state recursion ``x[k+1] = A_d x[k] + B_d u[k]`` (reference; slow).
 
@@ -33,6 +34,8 @@ from scipy import linalg, signal
 from .errors import InvalidParameterError, ModelError, SimulationError
 from .lti.convert import as_ss
 from .lti.realize import diagonal_balance
+from .lti.sections import cascade_sections
+from .lti.sections import unit_circle_response as _dfreq  # the evaluator's home is lti.sections
 from .validation import check_positive
 
 __all__ = [
@@ -114,15 +117,6 @@ def _discretize(sys, fs_hz: float, hold: str) -> tuple[control.StateSpace, np.nd
     return control.ss(Ad, Bd, Cd, Dd, T, inputs=s.input_labels, outputs=s.output_labels), B1
 
 
-def _dfreq(Ad, Bd, Cd, Dd, z: np.ndarray) -> np.ndarray:
-    n = Ad.shape[0]
-    if n == 0:
-        return np.full(z.shape, Dd[0, 0], dtype=complex)
-    Mz = z[:, None, None] * np.eye(n)[None] - Ad[None]
-    X = np.linalg.solve(Mz, np.broadcast_to(Bd, (z.size, n, 1)))
-    return (Cd[None] @ X)[:, 0, 0] + Dd[0, 0]
-
-
 @dataclass(frozen=True)
 class DiscreteFilter:
     """A SISO discrete model in a fast form: ``y = D u + sum_i sosfilt(sections[i], u)``.
@@ -200,30 +194,6 @@ def _check_points(n: int) -> np.ndarray:
     # log-spaced normalized frequencies in (0, pi); z = 1 avoided (integrators)
     om = np.geomspace(1e-5, 0.999, max(60, 8 * n)) * np.pi
     return np.exp(1j * om)
-
-
-def _cascade_sos(Ad, Bd, Cd, Dd, z, ref) -> tuple[np.ndarray, float]:
-    """Zeros (Rosenbrock pencil), poles, least-squares gain -> one cascade of sections."""
-    n = Ad.shape[0]
-    poles = _pair_conjugates(np.linalg.eigvals(Ad))
-    Mp = np.block([[Ad, Bd], [Cd, Dd]])
-    Np = np.zeros_like(Mp)
-    Np[:n, :n] = np.eye(n)
-    ev = linalg.eigvals(Mp, Np)
-    zeros = _pair_conjugates(ev[np.isfinite(ev) & (np.abs(ev) < 1e8)])
-    g = np.ones_like(z)
-    for zz in zeros:
-        g = g * (z - zz)
-    for pp in poles:
-        g = g / (z - pp)
-    k = float(np.real(np.vdot(g, ref) / np.vdot(g, g)))
-    sos = signal.zpk2sos(zeros, poles, k)
-    # zpk2sos pads missing zeros at z = 0; the model's zeros at infinity are delays instead
-    r = poles.size - zeros.size
-    delays = [np.array([[0.0, 0.0, 1.0, 1.0, 0.0, 0.0]])] * (r // 2)
-    if r % 2:
-        delays.append(np.array([[0.0, 1.0, 0.0, 1.0, 0.0, 0.0]]))
-    return np.vstack([sos, *delays]), 0.0
 
 
 def _schur_form(Ad: np.ndarray, Bd: np.ndarray, Cd: np.ndarray, Dd: np.ndarray) -> tuple:
@@ -359,7 +329,7 @@ def make_filter(
             )
         return DiscreteFilter("schur", fs, dsys, (), 0.0, err, form, xs)
     if method == "sos":
-        sos, _ = _cascade_sos(Ad, Bd, Cd, Dd, z, ref)
+        sos = cascade_sections(Ad, Bd, Cd, Dd, z, ref)
         filt = DiscreteFilter("sos", fs, dsys, (sos,), 0.0, 0.0)  # direct term inside the cascade
     err = float(np.max(np.abs(filt.frequency_response(z) - ref)) / scale)
     if not err <= check_rtol:
@@ -368,30 +338,6 @@ def make_filter(
             f"{check_rtol:.1e}); use another method (e.g. 'loop')"
         )
     return DiscreteFilter(filt.method, fs, dsys, filt.sections, filt.feedthrough, err)
-
-
-def _pair_conjugates(r: np.ndarray) -> np.ndarray:
-    """Make complex roots come in exact conjugate pairs (for zpk2sos)."""
-    r = np.asarray(r, dtype=complex)
-    out = []
-    used = np.zeros(r.size, dtype=bool)
-    for i in range(r.size):
-        if used[i]:
-            continue
-        used[i] = True
-        tol = 1e-8 * max(1.0, abs(r[i]))
-        if abs(r[i].imag) <= tol:
-            out.append(complex(r[i].real, 0.0))
-            continue
-        cand = np.flatnonzero(~used)
-        if cand.size == 0:
-            out.append(complex(r[i].real, 0.0))
-            continue
-        j = cand[np.argmin(np.abs(r[cand] - np.conj(r[i])))]
-        used[j] = True
-        mid = 0.5 * (r[i] + np.conj(r[j]))
-        out += [mid, np.conj(mid)]
-    return np.array(out, dtype=complex)
 
 
 def simulate(

@@ -8,7 +8,9 @@ One home per concept, in [rad/s] (the unit of the formulas):
 * :mod:`.margins` -- the one margin engine (crossovers, gain/phase and modulus margins);
 * :mod:`.hinfnorm` -- the H-infinity norm (Hamiltonian level sets) and stability tests;
 * :mod:`.discrete` -- the discrete-time H-infinity norm (bilinear map, unit-circle pencil) and
-  stability in the unit circle (``hinf_norm`` dispatches there for ``dt > 0``).
+  stability in the unit circle (``hinf_norm`` dispatches there for ``dt > 0``);
+* :mod:`.sections` -- second-order sections of a discrete model (simulation's ``"sos"`` form and
+  the filter export).
 
 This layer imports nothing of dostudy but :mod:`dostudy.errors` and :mod:`dostudy.validation`.
 """
