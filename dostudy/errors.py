@@ -28,6 +28,7 @@ __all__ = [
     "OptimizationError",
     "SimulationError",
     "RecordingError",
+    "ExportError",
     "BookError",
 ]
 
@@ -110,6 +111,10 @@ class SimulationError(DostudyError):
 
 class RecordingError(DostudyError):
     """A Rerun recording could not be written or read back (missing file, not an .rrd, no data)."""
+
+
+class ExportError(DostudyError):
+    """An exported filter does not reproduce its model, or an export file does not read back intact."""
 
 
 class BookError(DostudyError):
