@@ -10,7 +10,9 @@ One home per concept, in [rad/s] (the unit of the formulas):
 * :mod:`.discrete` -- the discrete-time H-infinity norm (bilinear map, unit-circle pencil) and
   stability in the unit circle (``hinf_norm`` dispatches there for ``dt > 0``);
 * :mod:`.sampling` -- the exact ZOH model with a (fractional) input delay and the exact
-  sampled-data response of a continuous plant behind a ZOH, on and between the samples.
+  sampled-data response of a continuous plant behind a ZOH, on and between the samples;
+* :mod:`.sections` -- second-order sections of a discrete model (simulation's ``"sos"`` form and
+  the filter export).
 
 This layer imports nothing of dostudy but :mod:`dostudy.errors` and :mod:`dostudy.validation`.
 """
