@@ -15,6 +15,7 @@ __all__ = [
     "ImproperModelError",
     "ImaginaryAxisError",
     "UnitCircleError",
+    "TimeBaseError",
     "SynthesisError",
     "NotStabilizableError",
     "InfeasibleError",
@@ -61,6 +62,11 @@ class ImaginaryAxisError(ModelError):
 class UnitCircleError(ImaginaryAxisError):
     """A pole or zero of a discrete-time model lies on the unit circle (the z-plane analogue of
     :class:`ImaginaryAxisError`, so that callers catching the latter also catch it)."""
+
+
+class TimeBaseError(ModelError):
+    """Models that must be combined live on different time bases (continuous and discrete, or two
+    different sample times); the message names both."""
 
 
 class SynthesisError(DostudyError):
