@@ -20,12 +20,17 @@ from ..validation import check_int, check_positive
 
 __all__ = [
     "CompensatorSpec",
+    "DISCRETE_ZERO_RULES",
     "lowpass_compensator",
     "compensator_structure",
     "phase_loss",
     "equal_bandwidth_real_tau",
     "equal_bandwidth_complex_tau",
 ]
+
+
+#: Rules of :meth:`CompensatorSpec.discrete_transfer_function` for the zeros at infinity.
+DISCRETE_ZERO_RULES = ("infinity", "nyquist")
 
 
 @dataclass(frozen=True)
@@ -134,6 +139,64 @@ class CompensatorSpec:
             num = num * tau * tau
             den = np.polymul(den, [1.0, 2.0 * zeta * tau, tau * tau])
         return control.tf(num, den)
+
+    def discrete_transfer_function(self, dt: float, zeros: str = "infinity") -> control.TransferFunction:
+        """Eq. (20) in ``z`` by the matched pole-zero map: poles at ``e^{p dt}``, ``C(1) = 1``.
+
+        Every continuous pole ``p`` of the spec becomes a pole ``e^{p dt}`` (inside the unit
+        circle: stable), factor by factor, and each factor is scaled to unit gain at ``z = 1``
+        (unit DC gain, as ``C_comp1(0) = 1``).  The continuous factors have no finite zero;
+        their zeros at infinity are mapped according to ``zeros``:
+
+        * ``"infinity"`` (default): kept at infinity, ``(1 - a)/(z - a)`` and
+          ``den(1)/den(z)``.  Relative degree in ``z`` = ``2 p + q`` (the same ``d`` as in
+          ``s``): the z-domain rule of eq. (19) holds literally, the compensator alone makes
+          ``C(z) A/(gain B_s B_bar)`` proper.
+        * ``"nyquist"``: to ``z = -1`` (the classic matched pole-zero rule),
+          ``(1 - a)(z + 1)/(2 (z - a))``; bi-proper in ``z`` (relative degree 0), magnitude
+          zero at the Nyquist frequency.  The delay of the inverse then supplies the ``d``.
+
+        Both approximate ``C_comp1(j w)`` well below the Nyquist frequency ``pi/dt``
+        (relative magnitude error ``O((w dt)^2)``, tested at ``<= 0.3 (w dt)^2`` up to a fifth of
+        Nyquist; with ``"infinity"`` each pole adds a phase lag of about ``(w dt)(1/2 + tau dt/12)``
+        [rad] beyond the continuous one, about half a sample).
+
+        Parameters
+        ----------
+        dt : float
+            Sample time [s], ``> 0``.
+        zeros : {"infinity", "nyquist"}
+            Where the zeros at infinity of eq. (20) go.
+
+        Returns
+        -------
+        control.TransferFunction
+            Discrete (``dt``), stable, ``C(1) = 1``.
+
+        Raises
+        ------
+        InvalidParameterError
+            ``dt`` not a finite positive number, or an unknown ``zeros`` rule.
+        """
+        dt = check_positive("dt (s)", dt)
+        if zeros not in DISCRETE_ZERO_RULES:
+            raise InvalidParameterError(
+                f"zeros must be one of {DISCRETE_ZERO_RULES} (where the zeros at infinity of eq. 20 "
+                f"go in z), got {zeros!r}"
+            )
+        num = np.array([1.0])
+        den = np.array([1.0])
+        factors = [np.array([-t], dtype=complex) for t in self.real_poles]
+        factors += [np.roots([1.0, 2.0 * z * t, t * t]).astype(complex) for t, z in self.complex_poles]
+        for roots in factors:
+            fden = np.real(np.poly(np.exp(roots * dt)))
+            m = len(roots)
+            fnum = np.array([np.polyval(fden, 1.0)])
+            if zeros == "nyquist":
+                fnum = fnum * np.real(np.poly(-np.ones(m))) / 2.0**m
+            num = np.polymul(num, fnum)
+            den = np.polymul(den, fden)
+        return control.tf(num, den, dt)
 
     def state_space(self) -> control.StateSpace:
         """Eq. (20) as a cascade of first/second-order sections (well scaled)."""
