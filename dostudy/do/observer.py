@@ -35,6 +35,7 @@ from ..lti.realize import (
 from ..models.classify import ModelType, Properness, classify
 from ..synthesis.loop_shift import WELLPOSED_TOL, shifted_q
 from .compensator import CompensatorSpec, compensator_structure
+from .discrete import assemble_z, check_time_bases, time_base
 from .inverse import AllpassInverse, allpass_inverse, inverse_row_polynomials
 
 __all__ = [
@@ -141,6 +142,8 @@ class DisturbanceObserver:
     def C_U(self) -> control.StateSpace:
         """``u_C -> -d_hat`` gain of the Figure-1 wiring (``+C_U``, same states as :attr:`block`)."""
         b = self.block
+        if time_base(b) > 0:
+            return control.ss(b.A, b.B[:, 1:2], -np.asarray(b.C), -np.asarray(b.D[:, 1:2]), b.dt)
         return control.ss(b.A, b.B[:, 1:2], -np.asarray(b.C), -np.asarray(b.D[:, 1:2]))
 
     def open_loop(self, P_id) -> control.StateSpace:
@@ -150,6 +153,12 @@ class DisturbanceObserver:
         poles of ``P_n``) stay in it as hidden modes, so its closed-loop poles show the
         internal stability of the DO loop alone.
         """
+        if time_base(self.C_DO) > 0 or time_base(P_id) > 0:
+            dt = check_time_bases(C_DO=self.C_DO, P_id=P_id)
+            P = P_id
+            if not isinstance(P, control.StateSpace):
+                P = control.ss(as_siso_tf(P_id, "P_id", allow_discrete=True))
+            return control.series(control.ss(P.A, P.B, P.C, P.D, dt), self.C_DO)
         return control.series(realize(P_id, "P_id"), self.C_DO)
 
 
@@ -213,8 +222,9 @@ def do_controller(
     degree_rule: str = "match",
     wellposed_tol: float = WELLPOSED_TOL,
     minimal_rtol: float = 1e-8,
+    compensator_zeros: str = "infinity",
 ) -> DisturbanceObserver:
-    """Assemble the DO controller of Table 3 (eqs. 14, 18, 21).
+    """Assemble the DO controller of Table 3 (eqs. 14, 18, 21), in ``s`` or in ``z``.
 
     ::
 
@@ -247,6 +257,17 @@ def do_controller(
 
     name : str
         Label of the DO (``"proposed"`` by default).
+    compensator_zeros : {"infinity", "nyquist"}
+        Discrete models only: how a :class:`CompensatorSpec` is mapped to ``z``
+        (:meth:`CompensatorSpec.discrete_transfer_function`).
+
+    Discrete time
+    -------------
+    When ``P_n`` and ``Q`` are discrete with one sample time ``dt`` [s], the DO is assembled in
+    ``z`` by :mod:`dostudy.do.discrete`: the reciprocal mirror ``B_bar(z) = z^m B_us(1/z)``, and a
+    delay ``z^-k`` with ``k + d_comp = d`` (``"match"``) or ``k = max(0, d - d_comp - d_filter -
+    d_Q)`` (``"proper"``) instead of a required compensator; the result has the plant's ``dt``.
+    A continuous/discrete mix or two sample times raise :class:`~dostudy.errors.TimeBaseError`.
 
     Returns
     -------
@@ -278,6 +299,19 @@ def do_controller(
     if degree_rule not in ("match", "proper"):
         raise InvalidParameterError(f"degree_rule must be 'match' or 'proper', got {degree_rule!r}")
     Q_obj = getattr(q_design_or_Q, "Q", q_design_or_Q)
+    if time_base(Q_obj) > 0 or time_base(P_n) > 0:
+        fields, parts = assemble_z(
+            q_design_or_Q,
+            P_n,
+            name=name,
+            compensator=compensator,
+            optional_filter=optional_filter,
+            degree_rule=degree_rule,
+            wellposed_tol=wellposed_tol,
+            minimal_rtol=minimal_rtol,
+            compensator_zeros=compensator_zeros,
+        )
+        return DisturbanceObserver(parts=DOParts(**parts), **fields)
     Q_ss = realize(Q_obj, "Q")
     Q_shift = shifted_q(Q_obj, wellposed_tol)  # raises IllPosedError
     given_shift = getattr(q_design_or_Q, "Q_shifted", None)
