@@ -208,3 +208,20 @@ def ss_matrices(sys: control.StateSpace) -> tuple[np.ndarray, np.ndarray, np.nda
         np.asarray(sys.C, dtype=float).reshape(sys.noutputs, n),
         np.asarray(sys.D, dtype=float).reshape(sys.noutputs, sys.ninputs),
     )
+
+
+def finite_ss_matrices(sys, name: str = "sys") -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`ss_matrices` of a state-space model (a transfer function is realized first), checked finite.
+
+    Raises
+    ------
+    InvalidParameterError
+        A matrix contains NaN or inf (the message names ``name.A`` ... ``name.D``).
+    """
+    if isinstance(sys, control.TransferFunction):
+        sys = control.ss(sys)
+    arrs = ss_matrices(sys)
+    for M, nm in zip(arrs, "ABCD", strict=True):
+        if not np.all(np.isfinite(M)):
+            raise InvalidParameterError(f"{name}.{nm} contains NaN or inf; give finite coefficients")
+    return arrs

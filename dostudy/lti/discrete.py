@@ -57,6 +57,7 @@ import scipy.linalg
 import scipy.optimize
 
 from ..errors import InvalidParameterError, ModelError
+from .convert import finite_ss_matrices
 from .hinfnorm import HinfNormResult, check_norm_options, hinf_norm_details
 from .realize import balance_arrays
 
@@ -175,19 +176,7 @@ def equivalent_abscissa(rho: float, dt: float) -> float:
 
 
 def _arrays(sys):
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    n = sys.nstates
-    arrs = (
-        np.asarray(sys.A, dtype=float).reshape(n, n),
-        np.asarray(sys.B, dtype=float).reshape(n, sys.ninputs),
-        np.asarray(sys.C, dtype=float).reshape(sys.noutputs, n),
-        np.asarray(sys.D, dtype=float).reshape(sys.noutputs, sys.ninputs),
-    )
-    for M, nm in zip(arrs, "ABCD", strict=True):
-        if not np.all(np.isfinite(M)):
-            raise InvalidParameterError(f"sys.{nm} contains NaN or inf; give finite coefficients")
-    return arrs
+    return finite_ss_matrices(sys)
 
 
 def sigma_max_unit_circle(A, B, C, D, thetas) -> np.ndarray:

@@ -41,6 +41,7 @@ from scipy import linalg
 
 from ..errors import ImproperModelError, InvalidParameterError, ModelError, SimulationError
 from ..validation import check_finite, check_int, check_positive
+from .convert import finite_ss_matrices
 
 __all__ = [
     "SampleDelay",
@@ -142,17 +143,7 @@ def _continuous_arrays(sys, name: str = "sys"):
                         "add poles (a roll-off) first"
                     )
         sys = control.ss(sys)
-    n = sys.nstates
-    arrs = (
-        np.asarray(sys.A, dtype=float).reshape(n, n),
-        np.asarray(sys.B, dtype=float).reshape(n, sys.ninputs),
-        np.asarray(sys.C, dtype=float).reshape(sys.noutputs, n),
-        np.asarray(sys.D, dtype=float).reshape(sys.noutputs, sys.ninputs),
-    )
-    for M, nm in zip(arrs, "ABCD", strict=True):
-        if not np.all(np.isfinite(M)):
-            raise InvalidParameterError(f"{name}.{nm} contains NaN or inf; give finite coefficients")
-    return arrs
+    return finite_ss_matrices(sys, name)
 
 
 def hold_exponentials(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
