@@ -20,7 +20,11 @@ from ..errors import InvalidParameterError, VerificationError
 from ..lti.discrete import equivalent_abscissa, is_schur, sample_time, spectral_radius
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from ..lti.realize import cascade_realization
+from ..lti.sampling import zoh_with_delay
 from ..models.classify import mirrored_model
+from ..models.weights import WEIGHT_RULES, discretize_weight
+from ..validation import check_finite, check_positive
+from .hinfsyn import METHODS, SynthesisResult, hinfsyn
 from .lmi import HinfSynResult, hinfsyn_lmi, make_options
 from .plant import CANCEL_RTOL, GeneralizedPlant, fictitious_plant, generalized_plant
 
@@ -62,18 +66,22 @@ class QDesign:
     ----------
     Q : control.StateSpace
         ``u_Q = Q y`` (eq. 13).
-    Q_shifted : control.StateSpace
+    Q_shifted : control.StateSpace or None
         ``Q / (1 - Q)``: the loop-shifted controller (``D22 = 1 - D_p``; for a strictly
-        proper ``P`` exactly the DO factor of eq. 14).
+        proper ``P`` exactly the DO factor of eq. 14). Discrete time: computed from ``Q``
+        (``None`` if ``Q(inf) = 1``).
     gamma : float
-        Verified H-infinity norm of the weighted closed loop (eq. 12 with ``Q``).
+        Verified H-infinity norm of the weighted closed loop (eq. 12 with ``Q``); continuous
+        time: the LMI's certified bound, discrete time: ``synthesis.verified_gamma`` (the norm over
+        the unit circle recomputed by the certificate of :func:`~dostudy.synthesis.hinfsyn.hinfsyn`).
     fictitious_plant : control.StateSpace
         ``P = P_id P_n^-1`` (minimal).
     plant : GeneralizedPlant
         The plant ``Q`` was synthesized on: eq. (12), or eq. (12) with the sensor-noise
         input when ``sensor_noise`` is given (``gamma`` is the norm of its closed loop).
-    synthesis : HinfSynResult
-        The LMI synthesis result (``gamma_opt``, times, conditioning, ...).
+    synthesis : HinfSynResult or SynthesisResult
+        The LMI synthesis result (``gamma_opt``, times, conditioning, ...); in discrete time the
+        :class:`~dostudy.synthesis.hinfsyn.SynthesisResult` (route, times, certificate).
     theorem1 : Theorem1Check
         Stability of the loop between ``P`` and ``Q``.
     objective_gamma : float
@@ -83,7 +91,21 @@ class QDesign:
         ``gamma`` bounds the augmented problem and ``objective_gamma`` is what the noise
         awareness costs in the paper's objective.
     sensor_noise : control.TransferFunction or None
-        The sensor-noise weight ``Wn`` the Q was designed with (``None``: eq. 12).
+        The sensor-noise weight ``Wn`` the Q was designed with (``None``: eq. 12; in discrete
+        time the discretized weight).
+    dt : float
+        Sample time [s] of ``Q`` and of the fictitious plant (``0.0``: continuous time).
+    delay : float
+        Input delay [s] the continuous models were sampled with by
+        :func:`~dostudy.lti.sampling.zoh_with_delay` (``0.0`` for given discrete models and in
+        continuous time).
+    weight_rule : str or None
+        How continuous weights were discretized (:func:`~dostudy.models.weights.discretize_weight`;
+        ``None`` in continuous time).
+    weights : tuple
+        ``(W1, W2)`` on the time base of ``Q`` (discrete time; ``()`` in continuous time).
+    inverse_model : str
+        ``"exact"`` or ``"allpass"`` (see :func:`design_q`).
     stable_q_fallback : bool
         ``stable_q="prefer"`` found no stable Q on the synthesis ladder and the unconstrained
         design was returned (read from ``synthesis.diagnostics``).
@@ -98,11 +120,29 @@ class QDesign:
     theorem1: Theorem1Check
     objective_gamma: float = float("nan")
     sensor_noise: object = None
+    dt: float = 0.0
+    delay: float = 0.0
+    weight_rule: str | None = None
+    weights: tuple = ()
+    inverse_model: str = "exact"
 
     @property
     def stable_q_fallback(self) -> bool:
-        """``True`` when the stable-Q preference fell back to the unconstrained design."""
-        return bool(self.synthesis.diagnostics.stable_q_fallback)
+        """``True`` when the stable-Q preference fell back to the unconstrained design.
+
+        Always ``False`` in discrete time (``hinfsyn`` has no stable-Q ladder; see
+        :attr:`q_stable`).
+        """
+        diagnostics = getattr(self.synthesis, "diagnostics", None)
+        return bool(diagnostics.stable_q_fallback) if diagnostics is not None else False
+
+    @property
+    def q_stable(self) -> bool:
+        """``Q`` itself is stable: poles with negative real part, or (``dt > 0``) inside the unit circle."""
+        A = np.asarray(self.Q.A, dtype=float)
+        if not A.size:
+            return True
+        return bool(is_schur(A)) if self.dt > 0 else bool(spectral_abscissa(A) < 0)
 
 
 def _is_discrete(P) -> bool:
@@ -193,16 +233,31 @@ def design_q(
     stable_q: str = "prefer",
     inverse_model: str = "exact",
     sensor_noise=None,
+    dt: float | None = None,
+    delay: float = 0.0,
+    weight_rule: str = "prewarped_tustin",
+    weight_frequencies_hz=None,
+    method: str | None = None,
     **synthesis_options,
 ) -> QDesign:
     """Design the all-stabilizing Q filter of Kim & Suh (2020) for ``P = P_id P_n^-1``.
 
+    **Discrete time** (issue 10, item 3): given discrete ``P_id`` and ``P_n`` (the same ``dt``),
+    or continuous ones with a sample time ``dt`` (both then sampled by
+    :func:`~dostudy.lti.sampling.zoh_with_delay` with the input ``delay``), the same chain runs in
+    ``z`` (:func:`_design_q_discrete`): ``P = P_id,d P_n,d^-1``, eq. (12) with the weights
+    discretized by ``weight_rule``, ``Q`` by the certified :func:`~dostudy.synthesis.hinfsyn.hinfsyn`
+    (``method``, default ``"auto"``) and Theorem 1 checked in the unit circle.
+
     Parameters
     ----------
     P_id, P_n : control.TransferFunction or control.StateSpace
-        Identified plant and nominal model (SISO, continuous-time).
+        Identified plant and nominal model (SISO); continuous-time, or both discrete-time with the
+        same sample time.
     W1, W2 : control.TransferFunction or control.StateSpace or float
-        Weights on ``w - u_Q`` and on ``u_Q`` (eq. 2, Table 2 for the HDD).
+        Weights on ``w - u_Q`` and on ``u_Q`` (eq. 2, Table 2 for the HDD). In discrete time a
+        continuous weight is discretized by ``weight_rule``; a discrete one must have the plant's
+        ``dt``.
     cancel_rtol : float
         Pole-zero cancellation tolerance of :func:`~dostudy.synthesis.plant.fictitious_plant`.
     stable_q : {"prefer", "require", "ignore"}
@@ -221,9 +276,31 @@ def design_q(
         with ``"exact"`` Theorem 1 covers a loop that is not the one realized, and the realized
         loop can be unstable; with ``"allpass"`` Theorem 1 covers the realized loop (before the
         compensator of eq. 20). Identical for a minimum-phase ``P_n``.
+    dt : float, optional
+        Sample time [s], ``> 0``, for continuous ``P_id``, ``P_n``: design in discrete time. For
+        discrete models it may be omitted (or must equal theirs).
+    delay : float
+        Input delay [s], ``>= 0``, of the ZOH sampling of continuous models (whole and fractional
+        samples; with a fractional delay ``P_n,d`` is non-minimum phase, see ``inverse_model``).
+        Must be 0 for given discrete models (their delay is already in them).
+    weight_rule : {"prewarped_tustin", "tustin", "matched"}
+        Discretization of continuous weights (:func:`~dostudy.models.weights.discretize_weight`).
+        Default: Tustin prewarped at each weight's bandwidth ``omega_B*`` (Table 2), plain Tustin if
+        that is at or above Nyquist.
+    weight_frequencies_hz : tuple of float, optional
+        The prewarping frequencies [Hz] of ``(W1, W2)`` (and of ``sensor_noise`` as a third entry;
+        needed for it under the default rule). ``None``: read each from its weight by
+        :func:`~dostudy.models.weights.weight_bandwidth_hz` (the inverse of eq. 2).
+    method : {"auto", "riccati", "lmi"}, optional
+        Discrete time only: the route of :func:`~dostudy.synthesis.hinfsyn.hinfsyn`; ``None`` means
+        ``"auto"`` (the regularized sb10dd Riccati route, certified, about 0.1 s on the HDD; the LMI
+        route, the paper's, when it fails). The continuous design is the paper's LMI route and takes
+        no ``method``.
     **synthesis_options
-        Passed to :func:`~dostudy.synthesis.lmi.hinfsyn_lmi` (``suboptimality``,
-        ``gamma``, ``max_controller_pole``, ...).
+        Continuous time: passed to :func:`~dostudy.synthesis.lmi.hinfsyn_lmi` (``suboptimality``,
+        ``gamma``, ``max_controller_pole``, ...). Discrete time: keywords of
+        :func:`~dostudy.synthesis.hinfsyn.hinfsyn` (``gamma``, ``suboptimality``, ``timeout``,
+        ``lmi_options``, ...).
 
     Returns
     -------
@@ -254,6 +331,22 @@ def design_q(
         raise InvalidParameterError(
             f"inverse_model must be one of {INVERSE_MODEL_CHOICES}, got {inverse_model!r}"
         )
+    if dt is not None or _is_discrete(P_id) or _is_discrete(P_n):
+        return _design_q_discrete(
+            P_id, P_n, W1, W2, cancel_rtol=cancel_rtol, stable_q=stable_q, inverse_model=inverse_model,
+            sensor_noise=sensor_noise, dt=dt, delay=delay, weight_rule=weight_rule,
+            weight_frequencies_hz=weight_frequencies_hz, method=method, synthesis_options=synthesis_options,
+        )
+    if check_finite("delay", delay) != 0.0:
+        raise InvalidParameterError(
+            f"delay={delay!r} s needs a sample time: give dt [s] to design in discrete time "
+            "(a continuous design has no input delay)"
+        )
+    if method is not None:
+        raise InvalidParameterError(
+            f"method={method!r} applies to the discrete design only (give dt); the continuous design "
+            "is the paper's LMI route (use dostudy.synthesis.hinfsyn on generalized_plant(...) for others)"
+        )
     nominal = mirrored_model(P_n) if inverse_model == "allpass" else P_n
     P = fictitious_plant(P_id, nominal, cancel_rtol=cancel_rtol)
     G = generalized_plant(P, W1, W2)
@@ -280,3 +373,102 @@ def design_q(
         objective_gamma=objective_gamma,
         sensor_noise=sensor_noise,
     )
+
+
+def _timebase_of(P) -> float:
+    """``0.0`` for a continuous model, else its sample time [s]."""
+    return sample_time(P) if _is_discrete(P) else 0.0
+
+
+def _discrete_models(P_id, P_n, dt, delay):
+    """``(P_id,d, P_n,d, dt, delay)``: given discrete models, or continuous ones sampled by ZOH."""
+    delay = check_finite("delay", delay)
+    if delay < 0.0:
+        raise InvalidParameterError(f"delay must be >= 0 s (a causal input delay), got {delay!r}")
+    if dt is not None:
+        dt = check_positive("dt", dt)
+    t_id, t_n = _timebase_of(P_id), _timebase_of(P_n)
+    if (t_id > 0) != (t_n > 0) or (t_id > 0 and t_id != t_n):
+        raise InvalidParameterError(
+            f"P_id has dt={t_id!r} s and P_n has dt={t_n!r} s (0: continuous): give both continuous "
+            "(with dt) or both discrete with the same sample time"
+        )
+    if t_id > 0:
+        if dt is not None and dt != t_id:
+            raise InvalidParameterError(
+                f"dt={dt!r} s differs from the models' sample time {t_id!r} s: omit dt for discrete models"
+            )
+        if delay != 0.0:
+            raise InvalidParameterError(
+                f"delay={delay!r} s with discrete models: their delay is already in them; give the "
+                "continuous models with dt and delay instead"
+            )
+        return P_id, P_n, t_id, 0.0
+    return zoh_with_delay(P_id, dt, delay), zoh_with_delay(P_n, dt, delay), dt, delay
+
+
+def _discrete_weight(name, W, dt, f_hz, rule):
+    if _is_discrete(W):
+        return W  # generalized_plant checks its time base
+    try:
+        return discretize_weight(W, dt, f_hz, rule=rule)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"{name}: {exc}") from exc
+
+
+def _design_q_discrete(P_id, P_n, W1, W2, *, cancel_rtol, stable_q, inverse_model, sensor_noise, dt,
+                       delay, weight_rule, weight_frequencies_hz, method, synthesis_options) -> QDesign:
+    """:func:`design_q` in discrete time (the models, weights and synthesis in ``z``)."""
+    if weight_rule not in WEIGHT_RULES:
+        raise InvalidParameterError(f"weight_rule must be one of {WEIGHT_RULES}, got {weight_rule!r}")
+    method = "auto" if method is None else method
+    if method not in METHODS:
+        raise InvalidParameterError(f"method must be one of {METHODS}, got {method!r}")
+    if stable_q not in STABLE_Q_CHOICES:
+        raise InvalidParameterError(f"stable_q must be one of {STABLE_Q_CHOICES}, got {stable_q!r}")
+    freqs = (None, None, None) if weight_frequencies_hz is None else tuple(weight_frequencies_hz)
+    if len(freqs) not in (2, 3):
+        raise InvalidParameterError(
+            f"weight_frequencies_hz must hold 2 or 3 frequencies [Hz] (W1, W2[, Wn]), got {len(freqs)}"
+        )
+    freqs = freqs + (None,) * (3 - len(freqs))
+    Pid_d, Pn_d, dt, delay = _discrete_models(P_id, P_n, dt, delay)
+    nominal = mirrored_model(Pn_d) if inverse_model == "allpass" else Pn_d
+    P = fictitious_plant(Pid_d, nominal, cancel_rtol=cancel_rtol)
+    W1d = _discrete_weight("W1", W1, dt, freqs[0], weight_rule)
+    W2d = _discrete_weight("W2", W2, dt, freqs[1], weight_rule)
+    Wnd = None if sensor_noise is None else _discrete_weight("sensor_noise", sensor_noise, dt, freqs[2],
+                                                                weight_rule)
+    G = generalized_plant(P, W1d, W2d)
+    G_design = G if Wnd is None else generalized_plant(P, W1d, W2d, Wn=Wnd)
+    res: SynthesisResult = hinfsyn(G_design, method=method, **synthesis_options)
+    Q = res.K
+    objective_gamma = float(hinf_norm(G.lft(Q)))
+    th = theorem1_check(P, Q)
+    if not th.stable:
+        raise VerificationError(
+            "Theorem 1 check failed in the unit circle: the loop of P and Q has a pole of modulus "
+            f"{th.spectral_radius:.6g} >= 1; this contradicts the synthesis certificate - report it, "
+            "and try another method or a suboptimality"
+        )
+    design = QDesign(
+        Q=Q, Q_shifted=_shifted(Q), gamma=res.verified_gamma, fictitious_plant=P, plant=G_design,
+        synthesis=res, theorem1=th, objective_gamma=objective_gamma, sensor_noise=Wnd, dt=dt,
+        delay=delay, weight_rule=weight_rule, weights=(W1d, W2d), inverse_model=inverse_model,
+    )
+    if stable_q == "require" and not design.q_stable:
+        rho = spectral_radius(np.asarray(Q.A, dtype=float))
+        raise VerificationError(
+            f"stable_q='require': the discrete Q has a pole of modulus {rho:.6g} >= 1; the discrete "
+            "route has no stable-Q constraint - try method='lmi' with "
+            "lmi_options=LmiOptions(require_stable_controller=True), or a suboptimality"
+        )
+    return design
+
+
+def _shifted(Q: control.StateSpace) -> control.StateSpace | None:
+    """``Q / (1 - Q)`` (``None`` when ``1 - Q(inf)`` is singular, i.e. ``D_Q = 1``)."""
+    D = float(np.asarray(Q.D, dtype=float).reshape(-1)[0])
+    if abs(1.0 - D) <= 1e-12:
+        return None
+    return control.feedback(Q, 1, sign=1)

@@ -357,7 +357,10 @@ def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.
     Parameters
     ----------
     P_id, P_n : control.TransferFunction or control.StateSpace
-        Identified plant and nominal model, SISO, continuous-time, ``P_n != 0``.
+        Identified plant and nominal model, SISO, ``P_n != 0``; both continuous-time, or both
+        discrete-time with the same sample time (e.g. both sampled by
+        :func:`~dostudy.lti.sampling.zoh_with_delay`): the roots are then in ``z`` and the
+        result keeps the ``dt``.
     cancel_rtol : float
         Relative pole-zero cancellation tolerance (default :data:`CANCEL_RTOL`). Raise
         it when ``P_id`` was built numerically with repeated roots.
@@ -374,7 +377,8 @@ def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.
     ImproperModelError
         ``P`` is improper: relative degree ``d(P_id) - d(P_n) < 0``.
     InvalidParameterError
-        NaN/inf coefficients, ``P_n = 0`` or an invalid tolerance.
+        NaN/inf coefficients, ``P_n = 0``, an invalid tolerance, or ``P_id`` and ``P_n`` on
+        different time bases.
 
     Examples
     --------
@@ -387,8 +391,9 @@ def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.
     """
     if not (0.0 < cancel_rtol < 0.1):
         raise InvalidParameterError(f"cancel_rtol must be in (0, 0.1), got {cancel_rtol!r}")
-    tid = as_siso_tf(P_id, "P_id")
-    tn = as_siso_tf(P_n, "P_n")
+    dt = _common_timebase([("P_id", P_id), ("P_n", P_n)])
+    tid = as_siso_tf(P_id, "P_id", allow_discrete=dt is not None)
+    tn = as_siso_tf(P_n, "P_n", allow_discrete=dt is not None)
     nid, did = tf_coefficients(tid)
     nn, dn = tf_coefficients(tn)
     if np.all(nn == 0):
@@ -411,7 +416,11 @@ def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.
     poles = np.concatenate([rts(did), rts(nn)])
     gain = (nid[0] * dn[0]) / (did[0] * nn[0])
     zeros, poles, _ = _cancel(zeros, poles, cancel_rtol)
-    return cascade_from_roots(float(gain), zeros, poles)
+    P = cascade_from_roots(float(gain), zeros, poles)
+    if dt is None:
+        return P
+    # the cascade is algebraic in the variable: the same sections realize the function of z
+    return control.ss(P.A, P.B, P.C, P.D, dt)
 
 
 def _siso_mats(sys, name):
