@@ -133,7 +133,8 @@ def weight_bandwidth_hz(W, *, rtol: float = 1e-6) -> float:
 
     Eq. (2) of order ``n`` has an ``n``-fold zero at ``-wb M^(1/n)`` and an ``n``-fold pole at
     ``-wb A^(1/n)``, with ``A = 1 / |W(0)|`` and ``M = 1 / |W(j inf)|``; hence
-    ``wb = sqrt(|zero| |pole|) / (M A)^(1/(2 n))``.
+    ``wb = sqrt(|zero| |pole|) / (M A)^(1/(2 n))``.  Every first-order lead-lag
+    ``k (s + a) / (s + b)`` (``a, b > 0``) is of this form, with ``wb = k a``.
 
     Parameters
     ----------

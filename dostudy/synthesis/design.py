@@ -288,9 +288,10 @@ def design_q(
         Default: Tustin prewarped at each weight's bandwidth ``omega_B*`` (Table 2), plain Tustin if
         that is at or above Nyquist.
     weight_frequencies_hz : tuple of float, optional
-        The prewarping frequencies [Hz] of ``(W1, W2)`` (and of ``sensor_noise`` as a third entry;
-        needed for it under the default rule). ``None``: read each from its weight by
-        :func:`~dostudy.models.weights.weight_bandwidth_hz` (the inverse of eq. 2).
+        The prewarping frequencies [Hz] of ``(W1, W2)`` (and of ``sensor_noise`` as a third entry).
+        ``None`` (or a ``None`` entry): read from the weight by
+        :func:`~dostudy.models.weights.weight_bandwidth_hz` (the inverse of eq. 2: Table 2's
+        omega_B*; a weight not of that form raises and needs its frequency here).
     method : {"auto", "riccati", "lmi"}, optional
         Discrete time only: the route of :func:`~dostudy.synthesis.hinfsyn.hinfsyn`; ``None`` means
         ``"auto"`` (the regularized sb10dd Riccati route, certified, about 0.1 s on the HDD; the LMI
