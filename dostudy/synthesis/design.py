@@ -267,6 +267,9 @@ def design_q(
         ``"prefer"`` (default) asks the synthesis ladder for a stable Q and falls back to the
         unconstrained design when none is found (an unstable P may admit no stable
         stabilizing Q); ``"require"`` raises instead; ``"ignore"`` skips the constraint.
+        In discrete time ``hinfsyn`` has no stable-Q ladder: ``"require"`` raises
+        :class:`~dostudy.errors.VerificationError` for a Q with a pole ``|z| >= 1``, the other
+        two only report it (:attr:`QDesign.q_stable`).
         An explicit ``require_stable_controller`` synthesis option overrides this.
     inverse_model : {"exact", "allpass"}
         Which inverse the fictitious plant is built with. ``"exact"`` (the paper, Section 2.3):
@@ -275,7 +278,13 @@ def design_q(
         uses. For a non-minimum-phase ``P_n`` the two differ by the all-pass ``B_us/B_bar``:
         with ``"exact"`` Theorem 1 covers a loop that is not the one realized, and the realized
         loop can be unstable; with ``"allpass"`` Theorem 1 covers the realized loop (before the
-        compensator of eq. 20). Identical for a minimum-phase ``P_n``.
+        compensator of eq. 20). Identical for a minimum-phase ``P_n``. In discrete time the
+        mirror is about the unit circle (:func:`~dostudy.models.classify.mirrored_model` of
+        ``P_n,d``). A fractional ``delay`` makes ``P_n,d`` non-minimum phase (the paper's HDD at
+        26.4 kHz and half a sample: a zero at ``z = -5.80``): with ``"exact"`` the fictitious plant
+        is then unstable, the certified ``Q`` still stabilizes it (Theorem 1) but is itself unstable
+        and costs gamma 1046; ``"allpass"`` mirrors the zero to ``-0.1725`` and gives gamma 3.126
+        with a stable ``Q`` - use it for fractional delays.
     dt : float, optional
         Sample time [s], ``> 0``, for continuous ``P_id``, ``P_n``: design in discrete time. For
         discrete models it may be omitted (or must equal theirs).
@@ -294,9 +303,12 @@ def design_q(
         omega_B*; a weight not of that form raises and needs its frequency here).
     method : {"auto", "riccati", "lmi"}, optional
         Discrete time only: the route of :func:`~dostudy.synthesis.hinfsyn.hinfsyn`; ``None`` means
-        ``"auto"`` (the regularized sb10dd Riccati route, certified, about 0.1 s on the HDD; the LMI
-        route, the paper's, when it fails). The continuous design is the paper's LMI route and takes
-        no ``method``.
+        ``"auto"``: the sb10dd Riccati route (``P_id,d P_n,d^-1`` of ZOH models is bi-proper, so
+        eq. 12 is regular and plain sb10dd applies; 0.12-0.18 s per call on the HDD at 20-100 kHz,
+        certified), the LMI route (the paper's) only when it fails. ``"lmi"`` forces the LMI: on the
+        HDD at 26.4 kHz gamma 2.9137 (+0.07 %) in about 3 s with ``suboptimality=1e-3``, about 45 s
+        at its default ``1e-5`` (failed design solves). The continuous design is the paper's LMI
+        route and takes no ``method``.
     **synthesis_options
         Continuous time: passed to :func:`~dostudy.synthesis.lmi.hinfsyn_lmi` (``suboptimality``,
         ``gamma``, ``max_controller_pole``, ...). Discrete time: keywords of

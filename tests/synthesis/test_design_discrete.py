@@ -164,9 +164,11 @@ def test_hdd_given_discrete_models_equal_sampling_inside(hdd):
 def test_hdd_lmi_route_on_request(hdd):
     m, W1, W2, out = hdd
     dt, d = out[(26.4, 0.0, "exact")]
-    lmi = design_q(m.P_id, m.P_n, W1, W2, dt=dt, method="lmi")
-    assert lmi.synthesis.route == "lmi" and lmi.theorem1.stable
-    assert d.gamma * (1 - 1e-4) <= lmi.gamma <= d.gamma * (1 + 5e-3)
+    # suboptimality 1e-3: at the default 1e-5 the discrete LMI's design solves fail (CLARABEL
+    # solver_error) up to 0.06 % above gamma_opt and the call takes ~45 s; here ~3 s
+    lmi = design_q(m.P_id, m.P_n, W1, W2, dt=dt, method="lmi", suboptimality=1e-3)
+    assert lmi.synthesis.route == "lmi" and lmi.theorem1.stable and lmi.q_stable
+    assert d.gamma * (1 - 1e-4) <= lmi.gamma <= d.gamma * (1 + 2e-3)
 
 
 # --------------------------------------------------------------------------------------
