@@ -136,15 +136,14 @@ def hdd_noise_case() -> Case:
 def tustin_weight(W, dt: float, f_char_hz: float) -> control.TransferFunction:
     """Tustin (bilinear) discretization of a weight, prewarped at its characteristic frequency.
 
-    Rule: prewarp at ``f_char_hz`` (a weight's Table 2 bandwidth omega_B*, or the corner of the
-    sensor-noise weight, :data:`PREWARP_HZ`) when it lies below the Nyquist frequency
-    ``1 / (2 dt)``: the discrete weight then equals the continuous one exactly there. A frequency at
-    or above Nyquist cannot be matched: plain Tustin (no prewarping), which maps ``s = inf`` to
-    ``z = -1`` and so keeps the weight's high-frequency value at Nyquist.
+    The rule has one home, :func:`dostudy.models.weights.discretize_weight` (``"prewarped_tustin"``):
+    prewarp at ``f_char_hz`` (a weight's Table 2 bandwidth omega_B*, or the corner of the
+    sensor-noise weight, :data:`PREWARP_HZ`) when it lies below the Nyquist frequency, else plain
+    Tustin.
     """
-    if f_char_hz < 0.5 / dt:
-        return control.sample_system(W, dt, method="tustin", prewarp_frequency=2 * math.pi * f_char_hz)
-    return control.sample_system(W, dt, method="tustin")
+    from dostudy.models.weights import discretize_weight
+
+    return discretize_weight(W, dt, f_char_hz, rule="prewarped_tustin")
 
 
 def hdd_discrete(dt: float, noise: bool = False):
