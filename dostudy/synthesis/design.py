@@ -192,6 +192,10 @@ def closed_loop_maps(P, Q: control.StateSpace) -> tuple[control.StateSpace, cont
 STABLE_Q_CHOICES = ("prefer", "require", "ignore")
 
 
+#: The design-solve objective of the continuous design_q (the reproduction's; see _synthesize_q).
+PAPER_DESIGN_OBJECTIVE = "conditioning"
+
+
 def _synthesize_q(G, stable_q: str, synthesis_options: dict):
     """Run the LMI synthesis with the stable-Q policy of :func:`design_q`.
 
@@ -204,7 +208,15 @@ def _synthesize_q(G, stable_q: str, synthesis_options: dict):
     if stable_q not in STABLE_Q_CHOICES:
         raise InvalidParameterError(f"stable_q must be one of {STABLE_Q_CHOICES}, got {stable_q!r}")
     overrides = dict(synthesis_options)
-    options = make_options(overrides.pop("options", None), **overrides)
+    base = overrides.pop("options", None)
+    if base is None and "design_objective" not in overrides:
+        # the paper's route as the study reproduces it: the conditioning objective of the design
+        # solve. hinfsyn_lmi's own default ("auto") picks the margin objective for a regular
+        # problem with large X, Y, which moves the noise-aware HDD design (gamma 3.173 -> 3.164)
+        # and every number of the study built on it; a user passes design_objective="auto"
+        # (e.g. for the NSS HDD plant, 281 s -> 17 s)
+        overrides["design_objective"] = PAPER_DESIGN_OBJECTIVE
+    options = make_options(base, **overrides)
     explicit = "require_stable_controller" in synthesis_options or options.require_stable_controller
     if explicit or stable_q == "ignore":
         return hinfsyn_lmi(G, options=options)
@@ -311,9 +323,11 @@ def design_q(
         route and takes no ``method``.
     **synthesis_options
         Continuous time: passed to :func:`~dostudy.synthesis.lmi.hinfsyn_lmi` (``suboptimality``,
-        ``gamma``, ``max_controller_pole``, ...). Discrete time: keywords of
-        :func:`~dostudy.synthesis.hinfsyn.hinfsyn` (``gamma``, ``suboptimality``, ``timeout``,
-        ``lmi_options``, ...).
+        ``gamma``, ``max_controller_pole``, ...); ``design_objective`` defaults to
+        :data:`PAPER_DESIGN_OBJECTIVE` (``"conditioning"``, the study's), not the ``"auto"`` of
+        ``hinfsyn_lmi``: pass ``design_objective="auto"`` for plants like the NSS HDD model.
+        Discrete time: keywords of :func:`~dostudy.synthesis.hinfsyn.hinfsyn` (``gamma``,
+        ``suboptimality``, ``timeout``, ``lmi_options``, ...).
 
     Returns
     -------

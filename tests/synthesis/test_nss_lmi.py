@@ -75,7 +75,11 @@ def test_within_0p1_percent_of_riccati(nss_problem, nss_lmi):
 def test_stalled_ladder_ends_with_a_typed_error():
     from dostudy.synthesis.lmi.ladder import STALLED_LEVELS, stalled
 
-    opts = LmiOptions(design_objective="conditioning")
+    # off by default (notebook 03 has a design that recovers after more failed levels)
+    eight = [Attempt(gamma_design=3.75 * (1 + 1e-5 * 2**k), coupling_margin=1e-3, status="solver_error")
+             for k in range(8)]
+    assert stalled(eight, LmiOptions()) is None
+    opts = LmiOptions(design_objective="conditioning", stall_levels=STALLED_LEVELS)
     fail = [Attempt(gamma_design=3.75 * (1 + 1e-5 * 2**k), coupling_margin=1e-3, status="solver_error")
             for k in range(STALLED_LEVELS)]
     assert stalled(fail[:1], opts) is None

@@ -121,8 +121,10 @@ def ladder_exhausted(last_error: SynthesisError, gamma_opt: float,
 
 
 def stalled(attempts, options: ResolvedLmiOptions) -> SolverInaccurateError | None:
-    """The error that ends the ladder when every design solve of the last :data:`STALLED_LEVELS`
-    levels failed numerically (every Clarabel option set, status ``"solver_error"``), else ``None``.
+    """The error that ends the ladder when every design solve of the last ``options.stall_levels``
+    levels failed numerically (every Clarabel option set, status ``"solver_error"``), else ``None``
+    (never with ``stall_levels=None``, the default; :data:`STALLED_LEVELS` is the value measured on
+    the NSS problem).
 
     A solve that stalls at several levels in a row stalls at the next ones too (on the NSS HDD
     problem the conditioning objective failed at eight levels from ``1e-5`` to ``1.3e-3`` before
@@ -136,13 +138,14 @@ def stalled(attempts, options: ResolvedLmiOptions) -> SolverInaccurateError | No
             break
         if not run or a.gamma_design != run[-1]:
             run.append(a.gamma_design)
-    if len(run) < STALLED_LEVELS:
+    limit = options.stall_levels
+    if limit is None or len(run) < limit:
         return None
-    levels = ", ".join(f"{g:.6g}" for g in reversed(run[:STALLED_LEVELS]))
+    levels = ", ".join(f"{g:.6g}" for g in reversed(run[:limit]))
     hint = ("try design_objective='margin' (a bounded, central design LMI) or a larger suboptimality"
             if options.design_objective != "margin" else
             "try a larger suboptimality, margin_bound or solver_tol")
     return SolverInaccurateError(
-        f"the design solve failed numerically at {STALLED_LEVELS} consecutive levels (gamma = {levels}; "
+        f"the design solve failed numerically at {limit} consecutive levels (gamma = {levels}; "
         f"objective {options.design_objective!r}, every Clarabel option set): higher levels are bound to "
         f"fail the same way; {hint}")

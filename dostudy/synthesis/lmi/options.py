@@ -118,6 +118,13 @@ class LmiOptions:
         :data:`MARGIN_SUBOPTIMALITY`.
     margin_bound : float
         ``X, Y <= margin_bound I`` of the objective ``"margin"`` (scaled units).
+    stall_levels : int, optional
+        End the ladder with a typed :class:`~dostudy.errors.SolverInaccurateError` (saying what
+        to change) once the design solves of this many consecutive levels all failed numerically.
+        Default ``None``: climb the whole ladder. Not on by default because the premise "a solve
+        that stalls at several levels stalls at the next ones too" is false on a case of notebook
+        03 (the all-pass Q for the slow nominal model recovers after more than four failed levels);
+        on the NSS HDD problem the objective ``"margin"`` removes the failing levels instead.
     max_suboptimality : float
         Upper end of the ladder ``suboptimality * 2^k`` tried when a design attempt fails
         (solver, reconstruction, verification or ``max_controller_pole``).
@@ -193,6 +200,7 @@ class LmiOptions:
     suboptimality: float | None = None
     design_objective: str = "auto"
     margin_bound: float = 1e6
+    stall_levels: int | None = None
     max_suboptimality: float = 0.1
     frequency_scaling: str | float | None = "auto"
     balance: bool = True
@@ -246,6 +254,9 @@ class LmiOptions:
         if self.design_objective not in DESIGN_OBJECTIVES:
             raise InvalidParameterError(
                 f"design_objective must be one of {DESIGN_OBJECTIVES}, got {self.design_objective!r}")
+        sl = self.stall_levels
+        if sl is not None and (int(sl) != sl or sl < 1):
+            raise InvalidParameterError(f"stall_levels must be an integer >= 1 or None, got {sl!r}")
         mb = self.margin_bound
         if not (isinstance(mb, (int, float)) and math.isfinite(mb) and mb > 1.0):
             raise InvalidParameterError(
