@@ -150,6 +150,7 @@ def test_structured_synthesis_is_verified_and_matches_clarabel(n):
     r_s = hinfsyn_lmi(G, backend="structured")
     r_c = hinfsyn_lmi(G, backend="clarabel")
     assert r_s.diagnostics.options.backend == "structured"
+    assert (r_s.diagnostics.solver, r_c.diagnostics.solver) == ("STRUCTURED_IPM", "CLARABEL")
     # the result's gamma is our own norm of the rebuilt closed loop: check it once more here
     cl = G.lft(r_s.K)
     assert spectral_abscissa(np.asarray(cl.A)) < 0

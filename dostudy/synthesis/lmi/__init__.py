@@ -37,8 +37,9 @@ at 48 states. Above ``large_problem_states`` (16) states the default backend is 
 project's structure-exploiting interior-point method (:mod:`.ipm`, the problems in
 :mod:`.structured`): it forms the Newton system from Kronecker products of the LMIs' congruence
 terms, works on ``X, Y`` alone for gamma (the projected LMIs), and finds the controller variables in
-a second solve with ``X, Y`` fixed. Measured (random S/KS plants, ``data/benchmarks``): 1.8 s
-against Clarabel's 29 s at 24 states, about a minute at 48 states, five minutes at 64. Clarabel
+a second solve with ``X, Y`` fixed. Measured (random S/KS plants,
+``data/benchmarks/synthesis_entry.md``; Clarabel's time from ``synthesis.md``): 1.2 s against
+Clarabel's 29 s at 24 states, 38 s at 48 states (Clarabel: over 60 s), 193 s at 64. Clarabel
 stays the reference route (the paper's results, every plant up to 16 states), and the two are
 cross-checked in ``tests/synthesis/test_lmi_structured.py``.
 

@@ -87,11 +87,12 @@ from ...lti.discrete import equivalent_abscissa, is_schur, spectral_radius
 from ...lti.hinfnorm import hinf_norm
 from ...lti.realize import osborne_balance
 from ..plant import GeneralizedPlant
-from .ladder import AttemptOutcome, design_schedule, ladder_exhausted
+from .driver import run_ladder
+from .ladder import AttemptOutcome
 from .lmis import ScaledPlant, solve_clarabel, sym
 from .options import LmiOptions, ResolvedLmiOptions, make_options
-from .result import Attempt, HinfSynResult, SynthesisDiagnostics, readonly_array, readonly_mapping
-from .stages import DesignSolution, GammaMinimization, Verification, minimize_gamma, partition, reconstruct
+from .result import Attempt, HinfSynResult, readonly_array, readonly_mapping
+from .stages import DesignSolution, Verification, minimize_gamma, partition, reconstruct
 
 __all__ = [
     "hinfsyn_lmi_discrete",
@@ -459,50 +460,12 @@ def hinfsyn_lmi_discrete(P, nmeas: int | None = None, ncon: int | None = None, *
     opts = requested.resolve(G)
     S = scale_discrete(G, opts)
     gmin = minimize_gamma(S, opts, solve=solve_projected_min_gamma_discrete)
-    attempts: list[Attempt] = []
-    last_error: SynthesisError | None = None
-    for gamma_design, mu in design_schedule(gmin.gamma_opt, opts):
-        outcome = _design_attempt(G, gmin.plant, gamma_design, mu, opts)
-        attempts.append(outcome.attempt)
-        if outcome.succeeded:
-            return _result(G, opts, gmin, attempts, outcome, t_start)
-        last_error = outcome.error
-        if opts.mode != "suboptimal":
-            raise last_error
-    assert last_error is not None
-    raise ladder_exhausted(last_error, gmin.gamma_opt, opts)
+    # the shared ladder and result; what differs in discrete time is recorded: no frequency scaling
+    # (w0 = 1) and the unit-circle measures of the verification
+    return run_ladder(G, opts, gmin, _design_attempt, t_start, w0=1.0,
+                      recorded_options=replace(opts, frequency_scaling=None), extra_fields=_discrete_fields)
 
 
-def _result(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimization, attempts: list[Attempt],
-            outcome: AttemptOutcome, t_start: float) -> HinfSynResult:
-    sol, recon, ver = outcome.solution, outcome.reconstruction, outcome.verification
-    solve_time = gmin.solve_time
-    for a in attempts:
-        st = a.solve_time if a.solve_time is not None else 0.0
-        solve_time += st if math.isfinite(st) else 0.0
-    diagnostics = SynthesisDiagnostics(
-        n=G.n, nw=G.nw, nu=G.nu, nz=G.nz, ny=G.ny, mode=opts.mode, attempts=tuple(attempts),
-        suboptimality=opts.suboptimality, regular=opts.regular, large_problem=opts.large_problem,
-        rebalance_iterations=opts.rebalance_iterations, w0=1.0,
-        gamma_minimization=gmin.steps, z_scaling=gmin.plant.z_scaling,
-        controller_poles=ver.controller_poles, controller_stable=ver.controller_stable, solver="CLARABEL",
-        design_options=opts.design_solver_options, gamma_options=opts.gamma_solver_options,
-        options=replace(opts, frequency_scaling=None),  # what ran: no frequency scaling in discrete time
-    )
-    return HinfSynResult(
-        K=recon.K,
-        K_shifted=recon.K_shifted,
-        gamma=float(ver.gamma),
-        gamma_solver=float(sol.gamma),
-        gamma_opt=float(gmin.gamma_opt) if opts.mode != "optimal" else float(sol.gamma),
-        status=sol.outcome.status,
-        solve_time=float(solve_time),
-        total_time=time.perf_counter() - t_start,
-        closed_loop_spectral_abscissa=float(ver.spectral_abscissa),
-        fastest_controller_pole=float(ver.fastest_controller_pole),
-        conditioning=recon.conditioning,
-        diagnostics=diagnostics,
-        dt=ver.dt,
-        closed_loop_spectral_radius=float(ver.spectral_radius),
-        fastest_controller_pole_z=float(ver.fastest_controller_pole_z),
-    )
+def _discrete_fields(ver) -> dict:
+    return dict(dt=ver.dt, closed_loop_spectral_radius=float(ver.spectral_radius),
+                fastest_controller_pole_z=float(ver.fastest_controller_pole_z))

@@ -12,7 +12,7 @@ from .options import LmiOptions, ResolvedLmiOptions, make_options
 from .result import Attempt, HinfSynResult, SynthesisDiagnostics
 from .stages import GammaMinimization, choose_design_objective, minimize_gamma, partition, scale
 
-__all__ = ["hinfsyn_lmi"]
+__all__ = ["hinfsyn_lmi", "run_ladder"]
 
 
 def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
@@ -71,13 +71,38 @@ def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
     S = scale(G, opts)
     gmin = minimize_gamma(S, opts)
     opts = choose_design_objective(gmin, opts)
+    return run_ladder(G, opts, gmin, design_attempt, t_start)
+
+
+def run_ladder(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimization, attempt,
+               t_start: float, *, w0: float | None = None, recorded_options: ResolvedLmiOptions | None = None,
+               extra_fields=None) -> HinfSynResult:
+    """The design ladder of both routes: ``attempt`` at each ``(gamma, mu)`` until one passes.
+
+    Parameters
+    ----------
+    attempt : callable
+        ``attempt(G, S, gamma_design, mu, opts) -> AttemptOutcome`` (:func:`~.ladder.design_attempt`,
+        or the discrete route's).
+    w0, recorded_options, extra_fields :
+        What the result records: the frequency scaling (default that of ``gmin.plant``), the
+        options that ran (default ``opts``), and ``extra_fields(verification) -> dict`` of further
+        :class:`HinfSynResult` fields (the discrete route's ``dt`` and unit-circle measures).
+
+    Raises
+    ------
+    SynthesisError
+        The last attempt's error (outside mode ``"suboptimal"`` the first), the early stop of
+        ``stall_levels``, or :func:`~.ladder.ladder_exhausted`.
+    """
     attempts: list[Attempt] = []
     last_error: SynthesisError | None = None
     for gamma_design, mu in design_schedule(gmin.gamma_opt, opts):
-        outcome = design_attempt(G, gmin.plant, gamma_design, mu, opts)
+        outcome = attempt(G, gmin.plant, gamma_design, mu, opts)
         attempts.append(outcome.attempt)
         if outcome.succeeded:
-            return _result(G, opts, gmin, attempts, outcome, t_start)
+            return _result(G, opts, gmin, attempts, outcome, t_start, w0=w0,
+                           recorded_options=recorded_options, extra_fields=extra_fields)
         last_error = outcome.error
         if opts.mode != "suboptimal":  # only the ladder of the suboptimal mode has a next level
             raise last_error
@@ -89,7 +114,8 @@ def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
 
 
 def _result(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimization, attempts: list[Attempt],
-            outcome: AttemptOutcome, t_start: float) -> HinfSynResult:
+            outcome: AttemptOutcome, t_start: float, *, w0: float | None = None,
+            recorded_options: ResolvedLmiOptions | None = None, extra_fields=None) -> HinfSynResult:
     """The result of the successful attempt ``outcome`` and the diagnostics of the whole run."""
     sol, recon, ver = outcome.solution, outcome.reconstruction, outcome.verification
     # accumulated in the order of the solves (gamma minimization first), as the solver ran them
@@ -100,10 +126,12 @@ def _result(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimizati
     diagnostics = SynthesisDiagnostics(
         n=G.n, nw=G.nw, nu=G.nu, nz=G.nz, ny=G.ny, mode=opts.mode, attempts=tuple(attempts),
         suboptimality=opts.suboptimality, regular=opts.regular, large_problem=opts.large_problem,
-        rebalance_iterations=opts.rebalance_iterations, w0=gmin.plant.w0,
+        rebalance_iterations=opts.rebalance_iterations, w0=gmin.plant.w0 if w0 is None else w0,
         gamma_minimization=gmin.steps, z_scaling=gmin.plant.z_scaling,
-        controller_poles=ver.controller_poles, controller_stable=ver.controller_stable, solver="CLARABEL",
-        design_options=opts.design_solver_options, gamma_options=opts.gamma_solver_options, options=opts,
+        controller_poles=ver.controller_poles, controller_stable=ver.controller_stable,
+        solver="STRUCTURED_IPM" if opts.backend == "structured" else "CLARABEL",
+        design_options=opts.design_solver_options, gamma_options=opts.gamma_solver_options,
+        options=opts if recorded_options is None else recorded_options,
     )
     return HinfSynResult(
         K=recon.K,
@@ -119,4 +147,5 @@ def _result(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimizati
         fastest_controller_pole=ver.fastest_controller_pole,
         conditioning=recon.conditioning,
         diagnostics=diagnostics,
+        **({} if extra_fields is None else extra_fields(ver)),
     )
