@@ -32,7 +32,15 @@ import scipy.optimize
 import scipy.stats.qmc
 
 from ..errors import IllPosedError, InvalidParameterError, OptimizationError
-from ..lti.margins import LoopMargins, loop_margins, nyquist_curve
+from ..lti.margins import (
+    LoopMargins,
+    bilinear_equivalent,
+    bilinear_frequency,
+    loop_margins,
+    nyquist_curve,
+    physical_frequency,
+    physical_margins,
+)
 from ..validation import check_finite, check_positive
 from .compensator import (
     CompensatorSpec,
@@ -242,6 +250,9 @@ def nyquist_metrics(
     Returns
     -------
     NyquistMetrics
+        For a discrete ``L`` (sample time ``dt``), read on the unit circle through the exact
+        bilinear map (:func:`dostudy.lti.margins.bilinear_equivalent`): the frequencies are
+        physical, in ``[0, pi/dt]`` [rad/s], ``w_min``/``w_max`` too.
 
     Raises
     ------
@@ -265,6 +276,20 @@ def nyquist_metrics(
     (4.0, True)
     """
     a = _check_alpha(alpha)
+    if getattr(L, "dt", 0):
+        # a discrete loop: the same readings on the unit circle, through the exact bilinear map
+        Lc, dt = bilinear_equivalent(L)
+        m = nyquist_metrics(
+            Lc, alpha=a, w_min=bilinear_frequency(w_min, dt), w_max=bilinear_frequency(w_max, dt),
+            r2_rule=r2_rule, no_crossover=no_crossover, points_per_decade=points_per_decade,
+            stability_tol=stability_tol, origin_tol=origin_tol,
+        )
+        phys = lambda nu: None if nu is None else physical_frequency(nu, dt)  # noqa: E731
+        return dataclasses.replace(
+            m, w_r1=phys(m.w_r1), w_r2=phys(m.w_r2), w_180_r2=phys(m.w_180_r2),
+            r2_basis=m.r2_basis + f" (bilinear axis; discrete loop, dt = {dt:.6g} s)",
+            margins=physical_margins(m.margins, dt),
+        )
     if r2_rule not in R2_RULES:
         raise InvalidParameterError(f"r2_rule must be one of {R2_RULES}, got {r2_rule!r}")
     if no_crossover not in NO_CROSSOVER_RULES:

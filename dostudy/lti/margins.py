@@ -11,22 +11,43 @@ The curve is evaluated without a fixed coarse grid: a log grid made dense around
 and zero (in units of its damping, so a resonance with ``zeta = 0.001`` is resolved), every
 crossing refined with ``brentq`` and every extremum with a bounded scalar minimizer.
 Frequencies are in [rad/s] throughout.
+
+A discrete open loop ``L(z)`` (sample time ``dt`` [s]) is judged on the unit circle through
+the exact bilinear (Cayley) map ``z = (1 + s)/(1 - s)``: the continuous ``L_c(j nu) =
+L(e^{j theta})`` with ``theta = 2 atan(nu)`` has the same Nyquist curve, so every margin and
+``r1`` is exact, and closed-loop poles inside the unit circle are exactly those in the left
+half plane (:func:`bilinear_equivalent`).  The frequencies reported for a discrete loop are
+physical, ``w = theta / dt`` in ``[0, pi/dt]`` [rad/s], and its closed-loop poles are given in
+the ``z``-plane.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import control
 import numpy as np
 import scipy.optimize
 
 from ..errors import IllPosedError, ImaginaryAxisError, ImproperModelError, InvalidParameterError
 from ..validation import check_positive
+from .discrete import cayley_to_continuous
 from .freqresp import FrequencyEvaluator
 
-__all__ = ["OpenLoop", "LoopMargins", "loop_margins", "nyquist_curve", "closed_loop_poles"]
+__all__ = [
+    "OpenLoop",
+    "LoopMargins",
+    "loop_margins",
+    "nyquist_curve",
+    "closed_loop_poles",
+    "bilinear_equivalent",
+    "physical_frequency",
+    "bilinear_frequency",
+    "physical_margins",
+]
 
 
 class OpenLoop(FrequencyEvaluator):
@@ -320,6 +341,111 @@ def nyquist_curve(
     return loop, _adaptive_grid(loop, lo, hi, ppd)
 
 
+# --------------------------------------------------------------------------------------
+# discrete loops: the exact bilinear map to the imaginary axis
+# --------------------------------------------------------------------------------------
+
+
+def _sample_time(L) -> float:
+    dt = getattr(L, "dt", 0)
+    if dt is None or dt is True:
+        raise InvalidParameterError(
+            "L is discrete with an unspecified sample time (dt=True or None): give the sample time in [s]"
+        )
+    return float(dt) if dt else 0.0
+
+
+def bilinear_equivalent(L) -> tuple[control.StateSpace, float]:
+    """The continuous loop with the same Nyquist curve as a discrete ``L``, and ``dt``.
+
+    Parameters
+    ----------
+    L : control LTI
+        SISO open loop; continuous (returned as a state space, ``dt = 0``) or discrete with a
+        sample time ``dt`` [s].
+
+    Returns
+    -------
+    (control.StateSpace, float)
+        ``L_c`` with ``L_c(j nu) = L(e^{j 2 atan(nu)})`` exactly (``z = (1 + s)/(1 - s)``, so
+        ``nu = tan(w dt / 2)``), and ``dt`` [s].
+
+    Raises
+    ------
+    InvalidParameterError
+        Unspecified sample time, or ``L`` has a pole at ``z = -1`` (the Nyquist frequency;
+        the map sends it to infinity).
+
+    Examples
+    --------
+    >>> import control, math
+    >>> Lc, dt = bilinear_equivalent(control.tf([0.5], [1.0, -0.5], 0.1))  # 0.5 / (z - 0.5)
+    >>> dt, round(abs(complex(control.evalfr(Lc, 1j * math.tan(0.5 * 3.0 * 0.1)))), 9)
+    (0.1, 0.92110009)
+    """
+    dt = _sample_time(L)
+    S = control.ss(L)
+    if not dt:
+        return S, 0.0
+    if S.ninputs != 1 or S.noutputs != 1:
+        raise InvalidParameterError(f"L must be SISO, got {S.noutputs}x{S.ninputs}")
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (S.A, S.B, S.C, S.D))
+    if A.shape[0] == 0:
+        return control.ss([], [], [], D), dt
+    try:
+        Ac, Bc, Cc, Dc = cayley_to_continuous(A, B, C, D, infinity=-1)
+    except Exception as exc:  # ModelError: an eigenvalue at z = -1
+        raise InvalidParameterError(
+            f"L has a pole at z = -1 (the Nyquist frequency {0.5 / dt:.6g} Hz): its Nyquist curve is "
+            "unbounded there; move the pole inside the unit circle"
+        ) from exc
+    return control.ss(Ac, Bc, Cc, Dc), dt
+
+
+def physical_frequency(nu, dt: float):
+    """``w = 2 atan(nu) / dt`` [rad/s]: the frequency of the bilinear axis ``nu`` on the circle.
+
+    ``nu = inf`` gives the Nyquist frequency ``pi / dt``; ``dt = 0`` returns ``nu`` unchanged.
+    """
+    if not dt:
+        return nu
+    out = 2.0 * np.arctan(np.asarray(nu, dtype=float)) / dt
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def bilinear_frequency(w, dt: float):
+    """The inverse of :func:`physical_frequency`: ``nu = tan(w dt / 2)`` (``w <= pi/dt``)."""
+    if w is None:
+        return None
+    w = check_positive("w", w)
+    if w * dt >= math.pi:
+        raise InvalidParameterError(
+            f"frequency {w:.6g} rad/s is at or above the Nyquist frequency {math.pi / dt:.6g} rad/s"
+        )
+    return math.tan(0.5 * w * dt)
+
+
+def _z_poles(s_poles: np.ndarray) -> np.ndarray:
+    """``z = (1 + s)/(1 - s)`` of the bilinear poles (``s = 1`` is excluded by the map)."""
+    return (1.0 + s_poles) / (1.0 - s_poles)
+
+
+def physical_margins(m: LoopMargins, dt: float) -> LoopMargins:
+    """The margins of :func:`bilinear_equivalent`'s loop read back on the circle (``w`` [rad/s], ``z``)."""
+    f = lambda nu: physical_frequency(nu, dt)  # noqa: E731
+    return dataclasses.replace(
+        m,
+        w_gain_crossings=f(m.w_gain_crossings),
+        crossover_w=f(m.crossover_w),
+        w_phase_crossings=f(m.w_phase_crossings),
+        w_gm=f(m.w_gm),
+        w_pm=f(m.w_pm),
+        w_modulus=f(m.w_modulus),
+        closed_loop_poles=_z_poles(m.closed_loop_poles),
+        w_range=(f(m.w_range[0]), f(m.w_range[1])),
+    )
+
+
 def loop_margins(
     L,
     *,
@@ -347,7 +473,12 @@ def loop_margins(
     origin_tol : float
         Open-loop poles with ``|p| <= origin_tol * max|root|`` count as integrators at ``s = 0``.
     curve : (OpenLoop, numpy.ndarray), optional
-        A curve from :func:`nyquist_curve` to reuse (then ``L`` and the range are ignored).
+        A curve from :func:`nyquist_curve` to reuse (then ``L`` and the range are ignored;
+        continuous loops only).
+
+    A discrete ``L`` is judged on the unit circle (module docstring): the frequencies, the
+    range ``w_min``/``w_max`` (below the Nyquist frequency ``pi/dt``) are physical [rad/s], and
+    ``closed_loop_poles`` are ``z``-plane poles (``closed_loop_stable``: all inside ``|z| < 1``).
 
     Returns
     -------
@@ -371,6 +502,18 @@ def loop_margins(
     >>> round(m.crossover_w, 4), round(m.pm_deg, 2), m.gm
     (1.7321, 60.0, inf)
     """
+    dt = _sample_time(L) if curve is None else 0.0
+    if dt:
+        Lc, _ = bilinear_equivalent(L)
+        m = loop_margins(
+            Lc,
+            w_min=bilinear_frequency(w_min, dt),
+            w_max=bilinear_frequency(w_max, dt),
+            points_per_decade=points_per_decade,
+            stability_tol=stability_tol,
+            origin_tol=origin_tol,
+        )
+        return physical_margins(m, dt)
     loop, w = curve if curve is not None else nyquist_curve(
         L, w_min=w_min, w_max=w_max, points_per_decade=points_per_decade, origin_tol=origin_tol
     )
