@@ -314,9 +314,7 @@ def zoh_sampled_response(sys, u, dt: float, delay: float = 0.0, *, oversample: i
     """
     A, B, C, D = _continuous_arrays(sys)
     sd = delay_in_samples(delay, dt)
-    M = check_int("oversample", oversample)
-    if M < 1:
-        raise InvalidParameterError(f"oversample must be >= 1 (points per sample), got {M}")
+    M = _check_oversample(oversample)
     nx, m = B.shape
     U = np.asarray(u, dtype=float)
     if U.ndim == 1 and m == 1:
@@ -331,27 +329,57 @@ def zoh_sampled_response(sys, u, dt: float, delay: float = 0.0, *, oversample: i
     n = sd.samples
     # delayed held input: w[k] = u[k-n] (0 for k < n); during [k dt, k dt + tau) it is w[k-1]
     W = np.vstack([np.zeros((n + 1, m)), U])  # W[k + 1] = w[k], W[0] = w[-1] = 0
-    # one sample's breakpoints (relative, [s]): the grid and the switch at tau
-    grid = sd.dt * np.arange(M) / M
-    cuts = np.union1d(grid, [sd.tau]) if sd.fraction > 0.0 else grid
-    keep = np.concatenate([[True], np.diff(cuts) > 1e-12 * sd.dt])
-    cuts = cuts[keep]
-    ends = np.append(cuts[1:], sd.dt)
-    steps = [hold_exponentials(A, B, float(h)) for h in ends - cuts]
-    late = cuts >= sd.tau - 1e-12 * sd.dt  # sub-interval holds w[k] (else w[k-1])
-    on_grid = np.isin(np.arange(cuts.size), np.searchsorted(cuts, grid - 1e-12 * sd.dt))
-    p = C.shape[0]
-    y_fine = np.empty((N * M, p))
+    hold = _HeldSample(A, B, C, D, sd, M)
+    y_fine = np.empty((N * M, C.shape[0]))
     x = np.zeros(nx)
-    j = 0
     for k in range(N):
-        w_now, w_prev = W[k + 1], W[k]
-        for i, (E, G) in enumerate(steps):
-            v = w_now if late[i] else w_prev
-            if on_grid[i]:
-                y_fine[j] = C @ x + D @ v
+        x = hold.advance(x, W[k], W[k + 1], y_fine[k * M : (k + 1) * M])
+    return _response(sd, M, y_fine)
+
+
+def _check_oversample(oversample) -> int:
+    M = check_int("oversample", oversample)
+    if M < 1:
+        raise InvalidParameterError(f"oversample must be >= 1 (points per sample), got {M}")
+    return M
+
+
+def _response(sd: SampleDelay, M: int, y_fine: np.ndarray, cls=SampledResponse, **extra):
+    """Pack the grid outputs ``(N M, p)`` of the stepper as ``cls`` (one output column -> 1-D)."""
+    y_fine = y_fine[:, 0] if y_fine.shape[1] == 1 else y_fine
+    t_fine = np.arange(y_fine.shape[0]) * (sd.dt / M)
+    return cls(sd, M, t_fine[::M], y_fine[::M], t_fine, y_fine, **extra)
+
+
+class _HeldSample:
+    """One sample ``[k dt, (k + 1) dt)`` of the continuous plant behind the delayed ZOH, stepped exactly.
+
+    The sample is split at the intersample grid ``i dt / M`` and at ``tau`` (where the delayed
+    input switches from ``w[k-1]`` to ``w[k]``); each sub-interval of length ``h`` is one
+    ``(e^{A h}, int_0^h e^{A s} ds B)`` pair (:func:`hold_exponentials`, computed once here).
+    The shared stepper of :func:`zoh_sampled_response` and :func:`zoh_closed_loop_response`.
+    """
+
+    def __init__(self, A, B, C, D, sd: SampleDelay, M: int):
+        self.C, self.D = C, D
+        self.switches_late = sd.fraction > 0.0  # v(k dt) is still w[k-1]
+        grid = sd.dt * np.arange(M) / M
+        cuts = np.union1d(grid, [sd.tau]) if sd.fraction > 0.0 else grid
+        keep = np.concatenate([[True], np.diff(cuts) > 1e-12 * sd.dt])
+        cuts = cuts[keep]
+        ends = np.append(cuts[1:], sd.dt)
+        self.steps = [hold_exponentials(A, B, float(h)) for h in ends - cuts]
+        self.late = cuts >= sd.tau - 1e-12 * sd.dt  # sub-interval holds w[k] (else w[k-1])
+        self.on_grid = np.isin(np.arange(cuts.size), np.searchsorted(cuts, grid - 1e-12 * sd.dt))
+
+    def advance(self, x: np.ndarray, w_prev: np.ndarray, w_now: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Write ``y`` on the sample's grid into ``out`` (``(M, p)``) and return ``x((k + 1) dt)``."""
+        C, D = self.C, self.D
+        j = 0
+        for i, (E, G) in enumerate(self.steps):
+            v = w_now if self.late[i] else w_prev
+            if self.on_grid[i]:
+                out[j] = C @ x + D @ v
                 j += 1
             x = E @ x + G @ v
-    y_fine = y_fine[:, 0] if p == 1 else y_fine
-    t_fine = np.arange(N * M) * (sd.dt / M)
-    return SampledResponse(sd, M, t_fine[::M], y_fine[::M], t_fine, y_fine)
+        return x
