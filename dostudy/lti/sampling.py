@@ -22,7 +22,10 @@ exponential of the augmented matrix ``[[A, B], [0, 0]] h`` (Van Loan); no quadra
 
 :func:`zoh_sampled_response` is the sampled-data truth used to check the model: it steps the
 *continuous* state over sub-intervals of each sample (the intersample grid, split where the
-delayed input switches) and so also returns the output between the samples.  It lives here,
+delayed input switches) and so also returns the output between the samples.
+:func:`zoh_closed_loop_response` steps the same way with the held input computed each sample by
+a discrete controller from the sampled output: the truth for a discrete loop built on
+:func:`zoh_with_delay`, and the loop's output between the samples.  It lives here,
 beside :func:`zoh_with_delay`, because both are the one home of "a continuous plant behind a
 ZOH with an input delay" (the delay split, the hold convention ``v = u[k]`` on
 ``[k dt + delay, (k + 1) dt + delay)``); :mod:`dostudy.simulation` runs closed loops that have
@@ -39,8 +42,16 @@ import control
 import numpy as np
 from scipy import linalg
 
-from ..errors import ImproperModelError, InvalidParameterError, ModelError, SimulationError
-from ..validation import check_finite, check_int, check_positive
+from ..errors import (
+    IllPosedError,
+    ImproperModelError,
+    InvalidParameterError,
+    ModelError,
+    NotSISOError,
+    SimulationError,
+    TimeBaseError,
+)
+from ..validation import as_1d_finite, check_finite, check_int, check_positive
 from .convert import finite_ss_matrices
 
 __all__ = [
@@ -50,6 +61,8 @@ __all__ = [
     "zoh_with_delay",
     "SampledResponse",
     "zoh_sampled_response",
+    "ClosedLoopSampledResponse",
+    "zoh_closed_loop_response",
 ]
 
 #: Relative distance ``|delay/dt - round(delay/dt)|`` under which a delay counts as whole samples.
@@ -383,3 +396,189 @@ class _HeldSample:
                 j += 1
             x = E @ x + G @ v
         return x
+
+
+@dataclass(frozen=True)
+class ClosedLoopSampledResponse(SampledResponse):
+    """Exact response of a sampled-data loop (continuous plant, discrete controller), on and between samples.
+
+    Attributes
+    ----------
+    u : numpy.ndarray
+        Controller commands ``u[k]`` at ``t``, shape ``(N,)`` (before the input disturbance is
+        added and before the hold and the delay).
+
+    The other attributes are those of :class:`SampledResponse`; ``y`` is the plant output
+    sampled at ``k dt``, the value the controller reads.
+    """
+
+    u: np.ndarray
+
+
+def _discrete_controller_arrays(controller, dt: float):
+    """``(A, B, C, D)`` of a proper SISO discrete controller at sample time ``dt`` [s], with typed errors."""
+    if not isinstance(controller, (control.StateSpace, control.TransferFunction)):
+        raise ModelError(
+            f"controller must be a control.StateSpace or TransferFunction, got {type(controller).__name__}"
+        )
+    cdt = controller.dt  # ``dt=True`` (unspecified) and ``None`` tested by identity: True == 1.0
+    if cdt is True or cdt is None or not math.isclose(float(cdt), dt, rel_tol=1e-9):
+        what = "has an unspecified sample time (dt=True)" if cdt is True else f"has dt = {cdt!r} s"
+        raise TimeBaseError(
+            f"controller {what} but the loop samples at dt = {dt:.6g} s; give a discrete controller at "
+            "that dt (e.g. control.sample_system(C, dt, 'tustin') of a continuous design)"
+        )
+    if (controller.ninputs, controller.noutputs) != (1, 1):
+        raise NotSISOError(
+            f"controller must be SISO (one measured output, one command), got "
+            f"{controller.noutputs}x{controller.ninputs}"
+        )
+    if isinstance(controller, control.TransferFunction):
+        num = np.trim_zeros(np.asarray(controller.num[0][0], dtype=float), "f")
+        den = np.trim_zeros(np.asarray(controller.den[0][0], dtype=float), "f")
+        if num.size > den.size:
+            raise ImproperModelError(
+                f"controller is improper (numerator degree {num.size - 1} > denominator degree "
+                f"{den.size - 1}): u[k] would need future samples of y"
+            )
+    return finite_ss_matrices(controller, "controller")
+
+
+def zoh_closed_loop_response(
+    plant,
+    controller,
+    dt: float,
+    delay: float = 0.0,
+    *,
+    disturbance,
+    reference=None,
+    oversample: int = 1,
+) -> ClosedLoopSampledResponse:
+    """Exact sampled-data closed loop: continuous plant behind a delayed ZOH, discrete controller, zero state.
+
+    The loop, sample ``k = 0 .. N-1`` (``N = len(disturbance)``), in this order:
+
+    1. ``y[k] = y(k dt)``: the plant output sampled at ``k dt`` (the held input is
+       right-continuous, as in :func:`zoh_with_delay`: at a switch instant the new value counts);
+    2. ``u[k] = C(z) (r[k] - y[k])``, i.e. ``u[k] = -C(z) y[k]`` for no reference: with
+       ``controller = (Ac, Bc, Cc, Dc)``, ``e[k] = r[k] - y[k]``, ``u[k] = Cc xc[k] + Dc e[k]``,
+       ``xc[k+1] = Ac xc[k] + Bc e[k]``, computed at ``k dt`` with no computation time
+       (feedthrough ``Dc`` allowed; model a computation time as part of ``delay``);
+    3. the held plant input ``u[k] + d[k]`` (``d`` a held input disturbance) is applied on
+       ``[k dt + delay, (k + 1) dt + delay)``; the plant input is 0 before ``delay``.
+
+    With ``delay = 0`` the sample ``y[k]`` already sees ``u[k]`` through the plant's feedthrough
+    ``D``: when ``D Dc != 0`` this algebraic loop is solved,
+    ``y[k] = (C x + D (Cc xc + Dc r[k] + d[k])) / (1 + D Dc)``.  At the samples the result is the
+    discrete loop ``y = feedback(zoh_with_delay(plant, dt, delay), controller) (d + C(z) r)``,
+    but it is computed without that model: the continuous plant state is stepped exactly over
+    each sample (the stepper of :func:`zoh_sampled_response`), so the output between the samples
+    (``oversample > 1``) is the continuous plant's.
+
+    Parameters
+    ----------
+    plant : control.StateSpace or control.TransferFunction
+        Proper continuous-time SISO model.
+    controller : control.StateSpace or control.TransferFunction
+        Proper discrete-time SISO controller ``C(z)`` with sample time ``dt``.
+    dt : float
+        Sample time [s], ``> 0``.
+    delay : float
+        Input delay [s], ``>= 0`` (whole and fractional samples).
+    disturbance : array_like
+        Held input disturbance ``d[k]``, shape ``(N,)``, finite, in the plant-input unit; its
+        length sets the number of samples.
+    reference : array_like, optional
+        Reference ``r[k]``, shape ``(N,)``, in the output unit (default 0).
+    oversample : int
+        Output points per sample (``>= 1``).
+
+    Returns
+    -------
+    ClosedLoopSampledResponse
+        ``t``, ``y`` (samples), ``t_fine``, ``y_fine`` (intersample grid ``j dt / oversample``)
+        and ``u`` (the commands), all 1-D.
+
+    Raises
+    ------
+    ModelError
+        ``plant`` is discrete-time or either model is not an LTI model.
+    NotSISOError
+        ``plant`` or ``controller`` is not SISO.
+    TimeBaseError
+        ``controller`` is continuous-time, has ``dt=True`` or a sample time other than ``dt``.
+    ImproperModelError
+        ``plant`` or ``controller`` is an improper transfer function.
+    InvalidParameterError
+        Bad ``dt``, ``delay``, ``oversample``; a NaN/inf or empty ``disturbance``; a
+        ``reference`` of another length.
+    IllPosedError
+        ``delay = 0`` and ``1 + D Dc = 0`` (the algebraic loop has no solution).
+    SimulationError
+        The loop is unstable and its state overflowed (no NaN or inf is returned: an unstable
+        loop that stays finite over ``N`` samples is returned as it grows).
+
+    Examples
+    --------
+    ``1/(s + 1)`` under the PI controller ``(5 z - 4.5) / (z - 1)`` at ``dt = 0.1``: a step
+    input disturbance is rejected (the output returns to 0, the command to -1).
+
+    >>> import control
+    >>> K = control.tf([5.0, -4.5], [1.0, -1.0], 0.1)
+    >>> r = zoh_closed_loop_response(control.tf([1.0], [1.0, 1.0]), K, 0.1, disturbance=[1.0] * 300)
+    >>> abs(float(r.y[-1])) < 1e-9, round(float(r.u[-1]), 9)
+    (True, -1.0)
+    """
+    A, B, C, D = _continuous_arrays(plant, "plant")
+    if B.shape[1] != 1 or C.shape[0] != 1:
+        raise NotSISOError(f"plant must be SISO, got {C.shape[0]}x{B.shape[1]}")
+    sd = delay_in_samples(delay, dt)
+    Ac, Bc, Cc, Dc = _discrete_controller_arrays(controller, sd.dt)
+    M = _check_oversample(oversample)
+    d = as_1d_finite("disturbance", disturbance)
+    N = d.size
+    if reference is None:
+        r = np.zeros(N)
+    else:
+        r = as_1d_finite("reference", reference)
+        if r.size != N:
+            raise InvalidParameterError(
+                f"reference has {r.size} samples but disturbance has {N}; give one value per sample of each"
+            )
+    Bc, Cc, dc = Bc[:, 0], Cc[0], float(Dc[0, 0])
+    instant = sd.samples == 0 and sd.fraction == 0.0  # y[k] sees u[k] + d[k] through D
+    dp = float(D[0, 0])
+    loop_gain = 1.0 + dp * dc
+    if instant and abs(loop_gain) <= 1e-12 * max(1.0, abs(dp * dc)):
+        raise IllPosedError(
+            f"the sampled loop is not well posed: delay = 0 and 1 + D Dc = {loop_gain:.3g} (plant D = "
+            f"{dp:.6g}, controller Dc = {dc:.6g}), so y[k] has no solution; add a delay or change Dc"
+        )
+    n = sd.samples
+    W = np.zeros((N + n + 1, 1))  # W[k + 1] = w[k] = u[k-n] + d[k-n] (0 for k < n); W[0] = w[-1] = 0
+    hold = _HeldSample(A, B, C, D, sd, M)
+    y_fine = np.empty((N * M, 1))
+    u = np.empty(N)
+    x, xc = np.zeros(A.shape[0]), np.zeros(Ac.shape[0])
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(N):
+            xcv = float(Cc @ xc)
+            if instant:
+                yk = float(C[0] @ x + dp * (xcv + dc * r[k] + d[k])) / loop_gain
+            else:
+                v0 = W[k] if hold.switches_late else W[k + 1]  # v(k dt) = w[k-1] or w[k], both known
+                yk = float(C[0] @ x + dp * v0[0])
+            e = r[k] - yk
+            u[k] = xcv + dc * e
+            W[k + n + 1, 0] = u[k] + d[k]
+            xc = Ac @ xc + Bc * e
+            x = hold.advance(x, W[k], W[k + 1], y_fine[k * M : (k + 1) * M])
+            if not (np.all(np.isfinite(x)) and np.all(np.isfinite(xc)) and math.isfinite(u[k])):
+                raise SimulationError(
+                    f"the sampled loop diverged: its state overflowed at sample {k} (t = {k * sd.dt:g} s); "
+                    "it is unstable (see the poles of feedback(zoh_with_delay(plant, dt, delay), "
+                    "controller)); simulate fewer samples to see the growth"
+                )
+    if not np.all(np.isfinite(y_fine)):
+        raise SimulationError("the sampled loop diverged: y overflowed between samples; use fewer samples")
+    return _response(sd, M, y_fine, ClosedLoopSampledResponse, u=u)
