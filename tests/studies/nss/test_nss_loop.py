@@ -16,7 +16,12 @@ from numpy.testing import assert_allclose
 
 from dostudy.errors import InvalidParameterError, ModelError, SimulationError, TimeBaseError
 from dostudy.lti.sampling import zoh_with_delay
-from dostudy.studies.nss.loop import build_case_loop, discrete_margins, simulate_multirate_direct, simulate_pes
+from dostudy.studies.nss.loop import (
+    build_case_loop,
+    discrete_margins,
+    simulate_multirate_direct,
+    simulate_pes,
+)
 from tests.studies.nss.conftest import make_case
 
 N_WIRING = 400
