@@ -173,9 +173,16 @@ class StationaryVariance:
 
 
 def _output_variance(A, B, C, D) -> float:
-    """Stationary variance of ``y = C x + D w``, ``x+ = A x + B w``, ``w`` unit white (independent)."""
-    X = linalg.solve_discrete_lyapunov(A, B @ B.T)
-    return float((C @ X @ C.T + D @ D.T)[0, 0])
+    """Stationary variance of ``y = C x + D w``, ``x+ = A x + B w``, ``w`` unit white (independent).
+
+    The state is first scaled diagonally (:func:`scipy.linalg.matrix_balance`): the closed loop's
+    states span many decades ([track], [track/s], controller states), and unscaled the Lyapunov
+    solution loses about five digits (residual 1e-8 instead of 1e-15).
+    """
+    _, (s, _) = linalg.matrix_balance(A, permute=False, separate=True)
+    Ab, Bb, Cb = A * (1.0 / s)[:, None] * s[None, :], B / s[:, None], C * s[None, :]
+    X = linalg.solve_discrete_lyapunov(Ab, Bb @ Bb.T)
+    return float((Cb @ X @ Cb.T + D @ D.T)[0, 0])
 
 
 def stationary_pes_variance(case: CaseLoop, params: DisturbanceParameters) -> StationaryVariance:

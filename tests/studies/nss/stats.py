@@ -26,6 +26,9 @@ def stack(systems):
 def variance_and_standard_error(systems, n_samples: int) -> tuple[float, float]:
     """Stationary output variance of the summed outputs and the standard error of its N-sample estimate."""
     A, B, C, D = stack(systems)
+    # diagonal scaling first: unscaled, these stiff loops lose ~5 digits in the Lyapunov solution
+    _, (s, _) = linalg.matrix_balance(A, permute=False, separate=True)
+    A, B, C = A * (1.0 / s)[:, None] * s[None, :], B / s[:, None], C * s[None, :]
     X = linalg.solve_discrete_lyapunov(A, B @ B.T)
     r0 = float((C @ X @ C.T + D @ D.T)[0, 0])
     g = A @ X @ C.T + B @ D.T
