@@ -90,8 +90,8 @@ def independent_channels(case, params):
         Af, Bf, Cf = np.asarray(filt.A), np.asarray(filt.B), np.asarray(filt.C)
         n = A.shape[0]
         As = np.block([[Af, np.zeros((2, n))], [cl.B[:, :1] @ Cf, A]])
-        chans["flutter"].append((As, np.vstack([Bf * amp, np.zeros((n, 1))]), np.hstack([cl.D[:1, :1] @ Cf, C]),
-                                 np.zeros((1, 1))))
+        Bs, Cs = np.vstack([Bf * amp, np.zeros((n, 1))]), np.hstack([cl.D[:1, :1] @ Cf, C])
+        chans["flutter"].append((As, Bs, Cs, np.zeros((1, 1))))
     return chans
 
 
@@ -126,7 +126,8 @@ def test_rpe_equals_the_periodic_steady_state(nominal_case, full_disturbances):
     # 1 / -ln(0.9916) = 118 samples, is down to e^-11 before the first kept sample
     rro_only = simulate_pes(nominal_case, np.append(d.rro, 0.0), np.zeros_like(force))
     m_rro = evaluate_pes(rro_only, TS, discard_s=0.05)
-    exact_1320 = 100.0 * periodic_rro_response(nominal_case, d.rro_revolution, first_sample=m_rro.first_sample)
+    exact_1320 = 100.0 * periodic_rro_response(nominal_case, d.rro_revolution,
+                                               first_sample=m_rro.first_sample)
     assert m_rro.first_sample == 1320
     assert_allclose(m_rro.rpe, exact_1320, rtol=0, atol=1e-8 * np.ptp(exact))
     # it fails on a defect: sectors counted one sample late
