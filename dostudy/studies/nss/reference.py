@@ -27,7 +27,8 @@ from ...models.nss import nss_loop_gains, nss_plants
 from ...validation import check_finite, check_int, check_positive
 from .disturbances import DisturbanceParameters, Disturbances, generate_disturbances, read_data_toml
 from .evaluation import evaluate_pes
-from .loop import build_case_loop, discrete_margins, simulate_pes
+from .loop import build_case_loop, simulate_pes
+from .margins import discrete_margins
 
 __all__ = [
     "NotchFilter",
@@ -179,7 +180,8 @@ class CaseResults:
     table : pandas.DataFrame
         One row per case in ``evperf.m`` order (loop gains 1, 1.1, 0.9 outer, model inner):
         ``model`` (1-based), ``loop_gain``, ``stable``, ``spectral_radius``, ``crossover_hz``,
-        ``gain_margin_db``, ``phase_margin_deg``, ``sensitivity_peak_db``, ``nrpe_3sigma`` [%TP],
+        ``gain_margin_db`` (and where, ``gain_margin_hz``), ``phase_margin_deg`` (``phase_margin_hz``),
+        ``sensitivity_peak_db`` (see :class:`~.margins.DiscreteMargins`), ``nrpe_3sigma`` [%TP],
         ``rpe_pp`` [%TP], ``tpe_pp`` [%TP] (NaN metrics for an unstable case).
     summary : pandas.DataFrame
         Mean and worst case (max, or min for the margins) of the numeric columns over the
@@ -265,13 +267,14 @@ def evaluate_cases(version: int = 2, *, slow_controller=None, fast_controller=No
             row = {"model": model, "loop_gain": g, "stable": case.stable,
                    "spectral_radius": case.spectral_radius}
             nan = math.nan
-            row.update(crossover_hz=nan, gain_margin_db=nan, phase_margin_deg=nan, sensitivity_peak_db=nan,
-                       nrpe_3sigma=nan, rpe_pp=nan, tpe_pp=nan)
+            row.update(crossover_hz=nan, gain_margin_db=nan, gain_margin_hz=nan, phase_margin_deg=nan,
+                       phase_margin_hz=nan, sensitivity_peak_db=nan, nrpe_3sigma=nan, rpe_pp=nan, tpe_pp=nan)
             if case.stable:
                 if margins:
                     m = discrete_margins(case)
                     row.update(crossover_hz=m.crossover_hz, gain_margin_db=m.gain_margin_db,
-                               phase_margin_deg=m.phase_margin_deg, sensitivity_peak_db=m.sensitivity_peak_db)
+                               gain_margin_hz=m.gain_margin_hz, phase_margin_deg=m.phase_margin_deg,
+                               phase_margin_hz=m.phase_margin_hz, sensitivity_peak_db=m.sensitivity_peak_db)
                 metrics = evaluate_pes(simulate_pes(case, d_out, force), ts, discard_s=discard_s,
                                        sectors=p.sectors)
                 row.update(nrpe_3sigma=metrics.nrpe_3sigma, rpe_pp=metrics.rpe_pp, tpe_pp=metrics.tpe_pp)

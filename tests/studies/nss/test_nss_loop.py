@@ -17,11 +17,13 @@ from numpy.testing import assert_allclose
 from dostudy.errors import InvalidParameterError, ModelError, SimulationError, TimeBaseError
 from dostudy.lti.sampling import zoh_with_delay
 from dostudy.studies.nss.loop import (
+    ModalResponse,
+    StateSpaceArrays,
     build_case_loop,
-    discrete_margins,
     simulate_multirate_direct,
     simulate_pes,
 )
+from dostudy.studies.nss.margins import discrete_margins
 from tests.studies.nss.conftest import make_case
 
 N_WIRING = 400
@@ -159,3 +161,16 @@ def test_bad_controllers_and_arguments(plants_v2, controllers):
     case = make_case(plants_v2, 1, 1.0, controllers)
     with pytest.raises(InvalidParameterError, match="force"):
         simulate_pes(case, np.zeros(10), np.zeros(10))
+
+
+def test_modal_response_equals_the_linear_solve_and_falls_back_when_defective(nominal_case):
+    z = np.exp(1j * np.linspace(1e-3, math.pi, 300))
+    fast = ModalResponse(nominal_case.lifted, 0)
+    assert fast.modal
+    assert_allclose(fast(z), nominal_case.lifted.response(z, 0), rtol=1e-9)
+    # a Jordan block has no eigenvector basis: the modal form fails its check and is not used
+    jordan = StateSpaceArrays(np.array([[0.5, 1.0], [0.0, 0.5]]), np.array([[0.0], [1.0]]),
+                              np.array([[1.0, 0.0]]), np.zeros((1, 1)), 1.0)
+    slow = ModalResponse(jordan, 0)
+    assert not slow.modal
+    assert_allclose(slow(z), 1.0 / (z - 0.5) ** 2, rtol=1e-12)
