@@ -3,13 +3,17 @@
 The layers (see the docstring of ``dostudy/__init__.py``), lowest first::
 
     foundation (errors, validation) < lti < models < synthesis < do < servo
-        < simulation < studies < io
+        < simulation < studies < io < app
+
+``app`` (``dostudy/app/`` and ``dostudy/__main__.py``) is the command-line application
+(``python -m dostudy design CONFIG.toml``): the top layer, the one place outside ``io`` that
+may import ``io`` (it writes the reports, recordings and exports through it).
 
 A module may import its own layer and the layers below it.  Every import statement counts,
 including those inside functions, ``try`` blocks and ``if TYPE_CHECKING:``; relative
 imports are resolved against the importing module's package.  On top of the order:
 
-* nothing outside ``dostudy/io/`` imports ``dostudy.io``;
+* nothing outside ``dostudy/io/`` imports ``dostudy.io``, but the application layer ``app``;
 * ``dostudy/lti/`` imports nothing of dostudy but ``lti`` itself, ``errors`` and
   ``validation``;
 * ``dostudy.simulation`` imports nothing of dostudy but ``lti``, ``errors`` and ``validation``
@@ -34,7 +38,7 @@ PACKAGE_DIR = Path(__file__).resolve().parent.parent / PACKAGE
 REPO_DIR = PACKAGE_DIR.parent
 
 #: Layers, lowest first; a module may import only its own layer and the ones before it.
-LAYERS = ("foundation", "lti", "models", "synthesis", "do", "servo", "simulation", "studies", "io")
+LAYERS = ("foundation", "lti", "models", "synthesis", "do", "servo", "simulation", "studies", "io", "app")
 RANK = {name: i for i, name in enumerate(LAYERS)}
 
 #: First component below ``dostudy`` -> layer.  The root package (``dostudy/__init__.py``)
@@ -51,6 +55,8 @@ COMPONENT_LAYER = {
     "simulation": "simulation",
     "studies": "studies",
     "io": "io",
+    "app": "app",
+    "__main__": "app",
 }
 
 #: Layers that may import only some of the layers below them: layer -> the others it may import.
@@ -58,6 +64,9 @@ RESTRICTED = {
     "lti": ("foundation",),
     "simulation": ("foundation", "lti"),
 }
+
+#: Layers besides ``io`` itself that may import ``dostudy.io``.
+IO_IMPORTERS = ("io", "app")
 
 #: Third-party packages only ``dostudy/io/`` may import.
 IO_ONLY_DEPENDENCIES = ("rerun", "matplotlib")
@@ -188,11 +197,11 @@ def test_layer_order():
 
 def test_nothing_imports_io():
     violations = [
-        f"{imp.module} -> {imp.target} (only dostudy.io may import dostudy.io) [{imp.where}]"
+        f"{imp.module} -> {imp.target} (only dostudy.io and dostudy.app may import dostudy.io) [{imp.where}]"
         for imp in INTERNAL
-        if layer_of(imp.target) == "io" and layer_of(imp.module) != "io"
+        if layer_of(imp.target) == "io" and layer_of(imp.module) not in IO_IMPORTERS
     ]
-    assert not violations, report("dostudy.io is imported by nothing in the package", violations)
+    assert not violations, report("dostudy.io is imported by nothing in the package but the app", violations)
 
 
 @pytest.mark.parametrize("layer", sorted(RESTRICTED))
