@@ -393,7 +393,8 @@ class OutputConfig:
     Attributes
     ----------
     directory : pathlib.Path
-        Output folder (relative paths are relative to the configuration file); ``--out`` overrides.
+        Output folder (a relative path is relative to the current working directory); ``--out``
+        overrides it.
     artefacts : tuple of str
         Subset of :data:`ARTEFACTS`: ``"report"`` (report.md, report.html, figures), ``"recording"``
         (design.rrd), ``"export"`` (the SOS coefficients of the discrete ``C_DO``: JSON and C header).
@@ -414,7 +415,7 @@ class OutputConfig:
     n_points: int = 600
 
 
-def _output(t: Table, base: Path) -> OutputConfig:
+def _output(t: Table) -> OutputConfig:
     directory = Path(t.string("directory", "design_out"))
     arts = t.raw.get("artefacts", list(ARTEFACTS))
     if not isinstance(arts, list) or any(a not in ARTEFACTS for a in arts):
@@ -426,9 +427,8 @@ def _output(t: Table, base: Path) -> OutputConfig:
     lo, hi = t.number("f_min_hz", None, positive=True), t.number("f_max_hz", None, positive=True)
     if lo is not None and hi is not None and not lo < hi:
         t.fail(f"{t.field('f_min_hz')} must be < f_max_hz, got {lo:g} and {hi:g}")
-    folder = directory if directory.is_absolute() else base / directory
     n_points = t.integer("n_points", 600, minimum=20)
-    return OutputConfig(folder, tuple(dict.fromkeys(arts)), name, lo, hi, n_points)
+    return OutputConfig(directory, tuple(dict.fromkeys(arts)), name, lo, hi, n_points)
 
 
 # ----------------------------------------------------------------------------- the whole file
@@ -537,5 +537,5 @@ def load_config(path) -> DesignConfig:
         raise ConfigError(f"[design].method = {design.method!r} applies to a discrete design only (add "
                           f"[sampling] with design = 'discrete') ({file})")
     outer = _outer(table("outer"), sampling)
-    output = _output(table("output"), p.resolve().parent)
+    output = _output(table("output"))
     return DesignConfig(p, plant, nominal, weights, sampling, design, comp, outer, output)

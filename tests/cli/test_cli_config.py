@@ -1,0 +1,230 @@
+"""The design configuration: every class of bad file gets exit code 2 and a message naming the field.
+
+Most cases call :func:`dostudy.app.run.run_design` in-process (the configuration is rejected before
+any design, so each takes milliseconds); one runs the real command in a subprocess to show the exit
+code and the absence of a traceback.  The forms of a model (modes, transfer function, state space)
+are checked against each other, and a continuous design with a ``[sampling]`` rate runs end to end
+to show the Tustin export.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+
+import control
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy import signal
+
+from dostudy.app.config import ConfigError, load_config
+from dostudy.app.run import EXIT_CONFIG_ERROR, EXIT_DESIGN_FAILURE, EXIT_OK, run_design
+from dostudy.do import CompensatorSpec, do_controller
+from dostudy.do.discrete import z_response
+from dostudy.io.export import read_json
+from dostudy.lti.freqresp import freqresp
+from dostudy.models import hdd_models, table2_weights
+from dostudy.synthesis import design_q
+from tests.cli.helpers import reported_gamma, run_cli
+
+# A small valid configuration (the paper's plant, weights and outer loop), edited per case.
+BASE = """
+[plant]
+form = "tf"
+num = [[17586.025049439682], [1388254607.2154684]]
+den = [[1.0, 439.8154251812788, 193444.2979564931], [1.0, 2980.7431097259955, 1388254607.2154684]]
+
+[nominal]
+form = "tf"
+num = [17586.025049439682]
+den = [1.0, 439.8154251812788, 193444.2979564931]
+
+[weights]
+w1_cutoff_hz = 1000.0
+w1_dc_db = -40.0
+w1_hf_db = 0.0
+w1_order = 2
+w2_cutoff_hz = 7000.0
+w2_dc_db = 0.0
+w2_hf_db = -40.0
+w2_order = 2
+
+[compensator]
+mode = "fixed"
+complex_poles = [[8000.0, 0.5]]
+
+[outer]
+rule = "observer"
+crossover_hz = 960.0
+"""
+
+#: The nominal model's coefficients in BASE.
+NOMINAL = "num = [17586.025049439682]\nden = [1.0, 439.8154251812788, 193444.2979564931]"
+
+SAMPLING = """
+[sampling]
+sample_time_s = 37.88e-6
+input_delay_s = 10.0e-6
+"""
+
+
+def edit(text: str, old: str, new: str) -> str:
+    assert old in text, old
+    return text.replace(old, new)
+
+
+def drop_section(text: str, name: str) -> str:
+    return re.sub(rf"\n\[{name}\]\n(?:[^\[\n][^\n]*\n)*", "\n", text)
+
+
+EXPLICIT_Z = 'rule = "explicit"\ndomain = "z"\nnum = [0.5]\nden = [1.0, -0.5]'
+
+#: (case, configuration text, what the message must contain)
+BAD = [
+    ("missing section", drop_section(BASE, "weights"), "missing section [weights]"),
+    ("missing key", edit(BASE, "w2_cutoff_hz = 7000.0\n", ""), "[weights].w2_cutoff_hz is required"),
+    ("wrong type", edit(BASE, "crossover_hz = 960.0", 'crossover_hz = "fast"'),
+     "[outer].crossover_hz must be a number, got 'fast' (str)"),
+    ("wrong type in a list", edit(BASE, "num = [17586.025049439682]\n", 'num = [1.0, "a"]\n'),
+     "[nominal].num must be a non-empty list of finite numbers"),
+    ("wrong type: bool", edit(BASE, "w1_order = 2", "w1_order = true"),
+     "[weights].w1_order must be an integer"),
+    ("negative cutoff", edit(BASE, "w1_cutoff_hz = 1000.0", "w1_cutoff_hz = -3"),
+     "[weights].w1_cutoff_hz must be > 0, got -3 (bad.toml)"),
+    ("zero crossover", edit(BASE, "crossover_hz = 960.0", "crossover_hz = 0"),
+     "[outer].crossover_hz must be > 0"),
+    ("negative delay", BASE + SAMPLING.replace("10.0e-6", "-1e-6"), "[sampling].input_delay_s must be >= 0"),
+    ("unknown key", edit(BASE, "w1_cutoff_hz", "w1_cutof_hz"),
+     "[weights] has unknown key(s) 'w1_cutof_hz'; allowed: w1_cutoff_hz"),
+    ("unknown section", BASE + "\n[plnat]\nform = 'tf'\n", "unknown section(s) [plnat]; allowed: [plant]"),
+    ("key of another form", edit(BASE, 'form = "tf"\nnum = [[', 'form = "tf"\nA = [[1.0]]\nnum = [['),
+     "[plant] key(s) 'A' are not used with form = 'tf'"),
+    ("unknown choice", edit(BASE, 'rule = "observer"', 'rule = "lqg"'), "[outer].rule must be one of"),
+    ("first_mode without modes", edit(BASE, 'form = "tf"\n' + NOMINAL, 'form = "first_mode"'),
+     "[nominal].form = 'first_mode' needs [plant].form = 'modes'"),
+    ("improper plant", edit(BASE, "num = [17586.025049439682]\n", "num = [1.0, 0.0, 0.0, 0.0]\n"),
+     "[nominal].num has degree 3 > degree 2 of den"),
+    ("W1 not low-pass", edit(BASE, "w1_dc_db = -40.0", "w1_dc_db = 10.0"), "[weights].w1_dc_db must be <"),
+    ("mismatched time base: z controller, continuous design",
+     edit(BASE, 'rule = "observer"\ncrossover_hz = 960.0', EXPLICIT_Z), "[outer].domain = 'z'"),
+    ("mismatched time base: two sample times",
+     edit(BASE, 'rule = "observer"\ncrossover_hz = 960.0', EXPLICIT_Z + "\nsample_time_s = 1e-5") + SAMPLING,
+     "[outer].sample_time_s = 1e-05 s differs from [sampling].sample_time_s = 3.788e-05 s"),
+    ("mismatched time base: delay on a continuous design",
+     BASE + SAMPLING + 'design = "continuous"\n',
+     "[sampling].input_delay_s = 1e-05 s needs design = 'discrete'"),
+    ("search in z",
+     edit(BASE, 'mode = "fixed"\ncomplex_poles = [[8000.0, 0.5]]', 'mode = "search"') + SAMPLING,
+     "[compensator].mode = 'search' is not supported for a discrete design"),
+    ("invalid TOML", BASE + "\n[outer\n", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "expected"), BAD, ids=[c for c, _, _ in BAD])
+def test_bad_config_exits_2_and_names_the_field(tmp_path, case, text, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(text, encoding="utf-8")
+    err = io.StringIO()
+    code = run_design(path, tmp_path / "out", quiet=True, stdout=io.StringIO(), stderr=err)
+    message = err.getvalue()
+    assert code == EXIT_CONFIG_ERROR, message
+    assert message.startswith("ConfigError: ") and expected in message, message
+    assert "(bad.toml)" in message and "Traceback" not in message
+    assert not (tmp_path / "out").exists()  # nothing designed, nothing written
+
+
+def test_missing_file_is_a_config_error(tmp_path):
+    err = io.StringIO()
+    assert run_design(tmp_path / "nope.toml", quiet=True, stderr=err) == EXIT_CONFIG_ERROR
+    assert "configuration file not found" in err.getvalue()
+
+
+def test_the_command_exits_2_without_traceback(tmp_path):
+    path = tmp_path / "design.toml"
+    path.write_text(edit(BASE, "w1_cutoff_hz = 1000.0", "w1_cutoff_hz = -3"), encoding="utf-8")
+    proc = run_cli("design", str(path), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "ConfigError: [weights].w1_cutoff_hz must be > 0, got -3 (design.toml)"
+
+
+def test_a_failing_stage_exits_1_and_names_it(tmp_path):
+    # P_n of relative degree 5 against P_id of relative degree 4: P_id P_n^-1 is improper
+    path = tmp_path / "improper.toml"
+    fifth_order = "num = [1.0]\nden = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]"
+    path.write_text(edit(BASE, NOMINAL, fifth_order), encoding="utf-8")
+    err = io.StringIO()
+    code = run_design(path, tmp_path / "out", quiet=True, stdout=io.StringIO(), stderr=err)
+    assert code == EXIT_DESIGN_FAILURE
+    assert err.getvalue().startswith("DesignFailure: design failed at stage 'Q design': ")
+
+
+def test_an_unstable_loop_exits_1_and_still_writes_the_report(tmp_path):
+    # positive feedback of gain 100 around P_id (DC gain 0.09): the loop without DO is unstable
+    path = tmp_path / "unstable.toml"
+    explicit = 'rule = "explicit"\nnum = [-100.0]\nden = [1.0]'
+    path.write_text(edit(BASE, 'rule = "observer"\ncrossover_hz = 960.0', explicit), encoding="utf-8")
+    err = io.StringIO()
+    code = run_design(path, tmp_path / "out", quiet=True, stdout=io.StringIO(), stderr=err)
+    assert code == EXIT_DESIGN_FAILURE
+    assert "stage 'checks'" in err.getvalue() and "total loop (no DO)" in err.getvalue()
+    report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    assert "**Verdict: FAILED: total loop (no DO)" in report and "| no DO | UNSTABLE |" in report
+
+
+def test_the_three_forms_build_the_same_models(tmp_path):
+    m = hdd_models()
+    w = 2 * np.pi * np.geomspace(1.0, 1e5, 200)
+    ss = control.ss(m.P_id)
+
+    def rows(M):
+        row = lambda r: "[" + ", ".join(repr(float(x)) for x in r) + "]"  # noqa: E731
+        return "[" + ", ".join(row(r) for r in np.atleast_2d(M)) + "]"
+
+    text = edit(BASE, 'form = "tf"\nnum = [[17586.025049439682], [1388254607.2154684]]\n'
+                      "den = [[1.0, 439.8154251812788, 193444.2979564931], [1.0, 2980.7431097259955, "
+                      "1388254607.2154684]]",
+                f'form = "ss"\nA = {rows(ss.A)}\nB = {rows(ss.B)}\nC = {rows(ss.C)}\nD = {rows(ss.D)}')
+    (tmp_path / "ss.toml").write_text(text, encoding="utf-8")
+    cfg = load_config(tmp_path / "ss.toml")
+    assert_allclose(freqresp(cfg.plant.model, w), freqresp(m.P_id, w), rtol=1e-10)
+    # modes: gain_scale * sum gain_i / (s^2 + 2 zeta_i w_i s + w_i^2); first_mode = the first term
+    modes = edit(text, text[text.index('form = "ss"'):text.index("\n[nominal]")],
+                 'form = "modes"\nfrequency_hz = [70.0, 5930.0]\ndamping = [0.5, 0.04]\ngain = [1.0, -0.02]\n'
+                 "gain_scale = 17586.0\n")
+    modes = edit(modes, 'form = "tf"\n' + NOMINAL, 'form = "first_mode"')
+    (tmp_path / "modes.toml").write_text(modes, encoding="utf-8")
+    cfg = load_config(tmp_path / "modes.toml")
+    s = 1j * w
+    w1, w2 = 2 * np.pi * 70.0, 2 * np.pi * 5930.0
+    first = 17586.0 / (s**2 + 2 * 0.5 * w1 * s + w1**2)
+    assert_allclose(freqresp(cfg.nominal.model, w), first, rtol=1e-10)
+    assert_allclose(freqresp(cfg.plant.model, w), first - 0.02 * 17586.0 / (s**2 + 2 * 0.04 * w2 * s + w2**2),
+                    rtol=1e-9)
+
+
+def test_continuous_design_with_a_rate_exports_the_tustin_c_do(tmp_path):
+    path = tmp_path / "rate.toml"
+    rate = '\n[sampling]\nsample_time_s = 1.0e-5\ndesign = "continuous"\n\n[output]\nname = "cdo"\n'
+    path.write_text(BASE + rate, encoding="utf-8")
+    code = run_design(path, tmp_path / "out", quiet=True, stdout=io.StringIO(), stderr=io.StringIO())
+    assert code == EXIT_OK
+    report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    m = hdd_models()
+    W1, W2 = table2_weights()
+    qd = design_q(m.P_id, m.P_n, W1, W2)
+    assert_allclose(reported_gamma(report), qd.gamma, rtol=1e-7)
+    do = do_controller(qd, m.P_n, compensator=CompensatorSpec(complex_poles=((2 * math.pi * 8000.0, 0.5),)))
+    ref_d = control.sample_system(do.C_DO, 1e-5, method="tustin")
+    f = read_json(tmp_path / "out" / "cdo.json")
+    w = np.geomspace(1.0, 0.999 * np.pi / 1e-5, 400)
+    _, h = signal.sosfreqz(f.sos, worN=w * 1e-5)
+    ref = z_response(ref_d, w)
+    assert_allclose(h, ref, rtol=0, atol=1e-8 * np.max(np.abs(ref)))
+
+
+def test_config_error_is_an_invalid_parameter_error():
+    from dostudy.errors import InvalidParameterError
+
+    assert issubclass(ConfigError, InvalidParameterError)
