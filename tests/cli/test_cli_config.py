@@ -27,7 +27,7 @@ from dostudy.io.export import read_json
 from dostudy.lti.freqresp import freqresp
 from dostudy.models import hdd_models, table2_weights
 from dostudy.synthesis import design_q
-from tests.cli.helpers import reported_gamma, run_cli
+from tests.cli.helpers import SAMPLED, reported_gamma, run_cli
 
 # A small valid configuration (the paper's plant, weights and outer loop), edited per case.
 BASE = """
@@ -228,3 +228,51 @@ def test_config_error_is_an_invalid_parameter_error():
     from dostudy.errors import InvalidParameterError
 
     assert issubclass(ConfigError, InvalidParameterError)
+
+
+def test_explicit_weights_equal_the_eq2_parameters(tmp_path):
+    W1, W2 = table2_weights()
+    n1, d1 = (list(map(float, c[0][0])) for c in (W1.num, W1.den))
+    n2, d2 = (list(map(float, c[0][0])) for c in (W2.num, W2.den))
+    block = BASE[BASE.index("[weights]"):BASE.index("[compensator]")]
+    text = edit(BASE, block, f"[weights]\nw1_num = {n1}\nw1_den = {d1}\nw2_num = {n2}\nw2_den = {d2}\n\n")
+    (tmp_path / "w.toml").write_text(text, encoding="utf-8")
+    cfg = load_config(tmp_path / "w.toml")
+    w = 2 * np.pi * np.geomspace(1.0, 1e6, 200)
+    assert_allclose(freqresp(cfg.weights.W1, w), freqresp(W1, w), rtol=1e-12)
+    assert_allclose(freqresp(cfg.weights.W2, w), freqresp(W2, w), rtol=1e-12)
+    both = edit(text, "w1_num", "w1_cutoff_hz = 1000.0\nw1_num")
+    (tmp_path / "both.toml").write_text(both, encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"gives w1 both as w1_num/w1_den and as eq. \(2\) parameters"):
+        load_config(tmp_path / "both.toml")
+
+
+def test_an_explicit_discrete_outer_controller_closes_the_sampled_loop(tmp_path):
+    # the [outer] schema the NSS benchmark needs: a controller in z at the design's sample time
+    from dostudy.app.design import run_pipeline
+    from dostudy.lti.sampling import zoh_with_delay
+    from dostudy.servo.outer import outer_loop
+
+    dt = 37.88e-6
+    m = hdd_models()
+    C = outer_loop(m.P_n, m.P_id, crossover_hz=960.0).C  # eq. (28), given to the command as C(z)
+    Cd = control.tf(control.sample_system(control.ss(C), dt, method="tustin",
+                                          prewarp_frequency=2 * math.pi * 960.0))
+    num, den = (list(map(float, c[0][0])) for c in (Cd.num, Cd.den))
+    explicit = f'rule = "explicit"\ndomain = "z"\nnum = {num}\nden = {den}\nsample_time_s = {dt!r}'
+    text = edit(BASE, 'rule = "observer"\ncrossover_hz = 960.0', explicit)
+    text = edit(text, 'mode = "fixed"\ncomplex_poles = [[8000.0, 0.5]]', 'mode = "none"')
+    text = text + SAMPLING + '\n[design]\ninverse_model = "allpass"\n'
+    (tmp_path / "z.toml").write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    code = run_design(tmp_path / "z.toml", out, quiet=True, stdout=io.StringIO(), stderr=io.StringIO())
+    summary = __import__("json").loads((out / "summary.json").read_text())
+    # the loop without DO closed here from the same pieces: P_id,d and the given C(z)
+    rho = np.max(np.abs(control.feedback(zoh_with_delay(m.P_id, dt, 10e-6), Cd).poles()))
+    assert_allclose(summary["loops"]["no_do"]["pole_measure"], rho, rtol=1e-8)
+    assert code == EXIT_OK and rho < 1.0 and summary["loops"]["with_do"]["stable"]
+    # the same controller as the observer rule of the sampled example: the same loop with DO
+    ref = run_pipeline(load_config(SAMPLED)).loops["with_do"]
+    got = summary["loops"]["with_do"]
+    assert_allclose([got["pole_measure"], got["r1"], got["gm_db"], got["pm_deg"]],
+                    [ref.pole_measure, ref.metrics.r1, ref.metrics.gm_db, ref.metrics.pm], rtol=1e-6)
