@@ -13,7 +13,8 @@ own plant" is the user's reference; ``data/design_hdd_paper.toml`` and
     [outer]        the outer controller: rule = "observer" (eq. 28) or an explicit num/den
     [output]       optional: directory, artefacts, frequency range, filter name
 
-Every value is checked when the file is read; a bad one raises :class:`ConfigError` whose
+The dataclasses below are made by :func:`load_config`, which checks every value when the file
+is read (build them through it); a bad one raises :class:`ConfigError` whose
 message names the section, the field and the file, e.g.
 ``[weights].w1_cutoff_hz must be > 0, got -3 (design.toml)``.  Unknown sections and keys are
 rejected with the list of the allowed ones.  Frequencies are in [Hz] and times in [s] here; the
@@ -230,7 +231,18 @@ class SamplingConfig:
 
 @dataclass(frozen=True)
 class DesignOptions:
-    """The optional ``[design]`` section: ``inverse_model``, ``stable_q``, ``method`` (see ``design_q``)."""
+    """The optional ``[design]`` section (the options of :func:`~dostudy.synthesis.design.design_q`).
+
+    Attributes
+    ----------
+    inverse_model : {"exact", "allpass"}
+        ``P = P_id P_n^-1`` or with the all-pass based inverse (for a non-minimum-phase ``P_n,d``,
+        e.g. after a fractional input delay).
+    stable_q : {"prefer", "require", "ignore"}
+        Whether ``Q`` itself must be stable.
+    method : {"auto", "riccati", "lmi"} or None
+        Discrete route of :func:`~dostudy.synthesis.hinfsyn.hinfsyn` (``None``: ``"auto"``).
+    """
 
     inverse_model: str = "exact"
     stable_q: str = "prefer"

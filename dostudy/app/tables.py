@@ -23,7 +23,23 @@ class ConfigError(InvalidParameterError):
 
 
 class Table:
-    """One TOML table with typed, validated accessors that name ``[section].key (file)`` on error."""
+    """One TOML table with typed, validated accessors that name ``[section].key (file)`` on error.
+
+    Parameters
+    ----------
+    section : str
+        The table's name (``"weights"``).
+    raw : dict
+        Its contents as :mod:`tomllib` read them.
+    file : str
+        The file name quoted in every message.
+    allowed : tuple of str
+        The keys the table may hold; any other raises at construction, listing these.
+
+    Each accessor ``number``, ``integer``, ``choice``, ``string``, ``numbers``, ``pair``,
+    ``polynomial``, ``matrix`` takes the key and, where it has one, the default (a missing key
+    without default is an error) and returns the checked value.
+    """
 
     def __init__(self, section: str, raw, file: str, allowed: tuple[str, ...]):
         self.section, self.file = section, file
@@ -36,6 +52,7 @@ class Table:
                       f"allowed: {', '.join(allowed)}")
 
     def fail(self, message: str):
+        """Raise :class:`ConfigError` with ``message`` and the file name."""
         raise ConfigError(f"{message} ({self.file})")
 
     def field(self, key: str) -> str:
@@ -52,6 +69,7 @@ class Table:
         return default
 
     def number(self, key, default=_REQUIRED, *, positive=False, nonnegative=False, below=None):
+        """A finite int or float (not a bool) as float, optionally ``> 0``, ``>= 0`` or ``< below``."""
         v = self._get(key, default)
         if v is None:
             return None
@@ -69,6 +87,7 @@ class Table:
         return v
 
     def integer(self, key, default=_REQUIRED, *, minimum=1) -> int:
+        """An integer (not a bool) ``>= minimum``."""
         v = self._get(key, default)
         if isinstance(v, bool) or not isinstance(v, int):
             self.fail(f"{self.field(key)} must be an integer, got {v!r} ({type(v).__name__})")
@@ -77,18 +96,21 @@ class Table:
         return int(v)
 
     def choice(self, key, choices, default=_REQUIRED) -> str:
+        """One of the strings ``choices``."""
         v = self._get(key, default)
         if not isinstance(v, str) or v not in choices:
             self.fail(f"{self.field(key)} must be one of {', '.join(map(repr, choices))}, got {v!r}")
         return v
 
     def string(self, key, default=_REQUIRED) -> str:
+        """A non-empty string."""
         v = self._get(key, default)
         if not isinstance(v, str) or not v:
             self.fail(f"{self.field(key)} must be a non-empty string, got {v!r}")
         return v
 
     def numbers(self, key, default=_REQUIRED, *, nonempty=True) -> tuple[float, ...]:
+        """A list of finite numbers as a tuple of floats."""
         v = self._get(key, default)
         if not isinstance(v, list) or (nonempty and not v):
             what = "a non-empty list" if nonempty else "a list"
@@ -101,6 +123,7 @@ class Table:
         return tuple(out)
 
     def pair(self, key, default) -> tuple[float, float]:
+        """``[lo, hi]`` with ``0 < lo < hi``."""
         if key not in self.raw:
             return default
         v = self.numbers(key)
@@ -126,6 +149,7 @@ class Table:
         return tuple(float(c) for c in np.trim_zeros(poly, "f"))
 
     def matrix(self, key, default=_REQUIRED) -> np.ndarray:
+        """A list of equal-length rows of finite numbers as a 2-D float array."""
         v = self._get(key, default)
         rows = v if isinstance(v, list) else None
         if not rows or not all(isinstance(r, list) for r in rows) or len({len(r) for r in rows}) != 1:
