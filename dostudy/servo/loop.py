@@ -41,9 +41,11 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from ..do.discrete import check_time_bases
 from ..do.observer import DisturbanceObserver
 from ..errors import InvalidParameterError
-from ..lti.convert import as_ss
+from ..lti.convert import as_ss, finite_ss_matrices
+from ..lti.discrete import equivalent_abscissa
 from ..validation import check_finite
 
 __all__ = ["STRUCTURES", "ServoLoop", "servo_loop"]
@@ -93,7 +95,16 @@ class ServoLoop:
             raise InvalidParameterError(f"unknown output {output!r}; choose one of {names}")
         k = names.index(output)
         s = self.sys
-        return control.ss(s.A, s.B, s.C[k : k + 1, :], s.D[k : k + 1, :])
+        return control.ss(s.A, s.B, s.C[k : k + 1, :], s.D[k : k + 1, :], s.dt)
+
+
+def _discrete_ss(sys, name: str, dt: float) -> control.StateSpace:
+    """A validated SISO discrete state space (``dt`` [s] checked by the caller)."""
+    S = control.ss(sys)
+    if S.ninputs != 1 or S.noutputs != 1:
+        raise InvalidParameterError(f"{name} must be SISO, got {S.noutputs} output(s) x {S.ninputs} input(s)")
+    A, B, Cm, D = finite_ss_matrices(S, name)
+    return control.ss(A, B, Cm, D, dt)
 
 
 def servo_loop(
@@ -112,7 +123,16 @@ def servo_loop(
     structure : {"parallel", "conventional"}
         How the DO is wired (interpretation (b), see module docstring).
     stability_tol : float
-        Poles with ``Re(p) < -stability_tol * max(1, |p|)`` count as stable (default 0).
+        Poles with ``Re(p) < -stability_tol * max(1, |p|)`` count as stable (default 0); in
+        discrete time, poles with ``|p| < 1 - stability_tol``.
+
+    Discrete time
+    -------------
+    When ``P_id``, ``C`` and the DO are discrete with one sample time ``dt`` [s] (e.g. a plant
+    sampled by :func:`dostudy.lti.sampling.zoh_with_delay`), the loop is the sampled loop in
+    ``z``: ``poles`` are ``z``-plane eigenvalues, ``stable`` means inside the unit circle and
+    ``spectral_abscissa`` is the equivalent decay rate ``ln(rho)/dt`` [1/s].  A mix of time bases
+    raises :class:`~dostudy.errors.TimeBaseError`.
 
     Returns
     -------
@@ -128,26 +148,30 @@ def servo_loop(
     if structure not in STRUCTURES:
         raise InvalidParameterError(f"unknown structure {structure!r}; use one of {STRUCTURES}")
     check_finite("stability_tol", stability_tol)
-    P = as_ss(P_id, "P_id", siso=True)
-    Cs = as_ss(C, "C", siso=True)
-    P = control.ss(P.A, P.B, P.C, P.D, inputs=["u_Pin"], outputs=["y"], name="P_id")
+    dt = check_time_bases(P_id=P_id, C=C, C_DO=None if do is None else do.C_DO)
+    if dt:
+        P, Cs = (_discrete_ss(x, name, dt) for x, name in ((P_id, "P_id"), (C, "C")))
+    else:
+        P = as_ss(P_id, "P_id", siso=True)
+        Cs = as_ss(C, "C", siso=True)
+    P = control.ss(P.A, P.B, P.C, P.D, dt, inputs=["u_Pin"], outputs=["y"], name="P_id")
     Cblk = control.ss(
-        Cs.A, Cs.B, -np.asarray(Cs.C), -np.asarray(Cs.D), inputs=["y"], outputs=["u_C"], name="C"
+        Cs.A, Cs.B, -np.asarray(Cs.C), -np.asarray(Cs.D), dt, inputs=["y"], outputs=["u_C"], name="C"
     )
     sum_pin = control.summing_junction(inputs=["u", "d"], output="u_Pin", name="sum_pin")
     systems = [P, Cblk, sum_pin]
     if do is None:
         sum_u = control.summing_junction(inputs=["u_C"], output="u", name="sum_u")
-        dzero = control.ss([], [], [], [[0.0]], inputs=["y"], outputs=["d_hat"], name="DO")
+        dzero = control.ss([], [], [], [[0.0]], dt, inputs=["y"], outputs=["d_hat"], name="DO")
         systems += [sum_u, dzero]
     else:
         sum_u = control.summing_junction(inputs=["u_C", "-d_hat"], output="u", name="sum_u")
         if structure == "parallel":
             D = do.C_DO
-            Dblk = control.ss(D.A, D.B, D.C, D.D, inputs=["y"], outputs=["d_hat"], name="DO")
+            Dblk = control.ss(D.A, D.B, D.C, D.D, dt, inputs=["y"], outputs=["d_hat"], name="DO")
         else:
             D = do.block
-            Dblk = control.ss(D.A, D.B, D.C, D.D, inputs=["y", "u_C"], outputs=["d_hat"], name="DO")
+            Dblk = control.ss(D.A, D.B, D.C, D.D, dt, inputs=["y", "u_C"], outputs=["d_hat"], name="DO")
         systems += [sum_u, Dblk]
     sys = control.interconnect(
         systems,
@@ -159,9 +183,16 @@ def servo_loop(
         name="loop",
     )
     poles = np.linalg.eigvals(np.asarray(sys.A)) if sys.nstates else np.array([], dtype=complex)
-    thr = -stability_tol * np.maximum(1.0, np.abs(poles))
-    stable = bool(np.all(poles.real < thr)) if poles.size else True
-    absc = float(np.max(poles.real)) if poles.size else -math.inf
+    if dt:
+        # z-plane: inside the circle of radius 1 - stability_tol; the abscissa is the equivalent
+        # continuous decay rate ln(rho)/dt of the spectral radius rho
+        rho = float(np.max(np.abs(poles))) if poles.size else 0.0
+        stable = rho < 1.0 - stability_tol
+        absc = equivalent_abscissa(rho, dt)
+    else:
+        thr = -stability_tol * np.maximum(1.0, np.abs(poles))
+        stable = bool(np.all(poles.real < thr)) if poles.size else True
+        absc = float(np.max(poles.real)) if poles.size else -math.inf
     L_outer = control.series(Cs, P)
     # total controller u = -C_tot y
     if do is None:

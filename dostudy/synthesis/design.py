@@ -21,7 +21,7 @@ from ..lti.discrete import equivalent_abscissa, is_schur, sample_time, spectral_
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from ..lti.realize import cascade_realization
 from ..lti.sampling import zoh_with_delay
-from ..models.classify import mirrored_model
+from ..models.classify import classify, mirrored_model
 from ..models.weights import WEIGHT_RULES, discretize_weight
 from ..validation import check_finite, check_positive
 from .hinfsyn import METHODS, SynthesisResult, hinfsyn
@@ -232,7 +232,7 @@ def _synthesize_q(G, stable_q: str, synthesis_options: dict):
     return hinfsyn_lmi(G, options=options).replace_diagnostics(stable_q_fallback=True)
 
 
-INVERSE_MODEL_CHOICES = ("exact", "allpass")
+INVERSE_MODEL_CHOICES = ("exact", "allpass", "realized")
 
 
 def design_q(
@@ -283,7 +283,7 @@ def design_q(
         :class:`~dostudy.errors.VerificationError` for a Q with a pole ``|z| >= 1``, the other
         two only report it (:attr:`QDesign.q_stable`).
         An explicit ``require_stable_controller`` synthesis option overrides this.
-    inverse_model : {"exact", "allpass"}
+    inverse_model : {"exact", "allpass", "realized"}
         Which inverse the fictitious plant is built with. ``"exact"`` (the paper, Section 2.3):
         ``P = P_id P_n^-1``. ``"allpass"`` (an extension): ``P = P_id * (A / (gain B_s B_bar))``,
         the all-pass based inverse of eq. (16) that the realized DO of eqs. (18)/(21) actually
@@ -297,6 +297,14 @@ def design_q(
         is then unstable, the certified ``Q`` still stabilizes it (Theorem 1) but is itself unstable
         and costs gamma 1046; ``"allpass"`` mirrors the zero to ``-0.1725`` and gives gamma 3.126
         with a stable ``Q`` - use it for fractional delays.
+        ``"realized"`` (discrete time only): the all-pass based inverse *and* the delay
+        ``z^-d`` (``d`` the relative degree of ``P_n,d`` in ``z``) that makes the realized DO
+        causal, ``P = z^-d P_id,d (A / (gain B_s B_bar))``: exactly the loop that
+        ``do_controller`` realizes without compensator (``C_DO P_id = Q/(1-Q) z^-d P_id
+        A/(gain B_s B_bar)``), so Theorem 1 covers the realized DO loop itself. With
+        ``"exact"``/``"allpass"`` the synthesis never sees that delay (it cancels in
+        ``P_id,d P_n,d^-1``); on the HDD at 26.4 kHz with one sample of delay the realized loop
+        then keeps only ``r1 = 0.011``.
     dt : float, optional
         Sample time [s], ``> 0``, for continuous ``P_id``, ``P_n``: design in discrete time. For
         discrete models it may be omitted (or must equal theirs).
@@ -357,6 +365,11 @@ def design_q(
     if inverse_model not in INVERSE_MODEL_CHOICES:
         raise InvalidParameterError(
             f"inverse_model must be one of {INVERSE_MODEL_CHOICES}, got {inverse_model!r}"
+        )
+    if dt is None and not (_is_discrete(P_id) or _is_discrete(P_n)) and inverse_model == "realized":
+        raise InvalidParameterError(
+            "inverse_model='realized' is the discrete-time realization (the delay z^-d); give dt, "
+            "or use 'allpass' in continuous time (the compensator of eq. 20 is chosen after Q)"
         )
     if dt is not None or _is_discrete(P_id) or _is_discrete(P_n):
         return _design_q_discrete(
@@ -460,8 +473,15 @@ def _design_q_discrete(P_id, P_n, W1, W2, *, cancel_rtol, stable_q, inverse_mode
         )
     freqs = freqs + (None,) * (3 - len(freqs))
     Pid_d, Pn_d, dt, delay = _discrete_models(P_id, P_n, dt, delay)
-    nominal = mirrored_model(Pn_d) if inverse_model == "allpass" else Pn_d
-    P = fictitious_plant(Pid_d, nominal, cancel_rtol=cancel_rtol)
+    nominal = Pn_d if inverse_model == "exact" else mirrored_model(Pn_d)
+    seen = Pid_d
+    if inverse_model == "realized":
+        # the causality delay of the realized DO, z^-d, belongs to the loop Q must stabilize
+        d = classify(Pn_d).relative_degree
+        if d > 0:
+            shift = control.ss(np.eye(d, k=-1), np.eye(d, 1), np.eye(1, d, k=d - 1), [[0.0]], dt)
+            seen = control.series(Pid_d, shift)
+    P = fictitious_plant(seen, nominal, cancel_rtol=cancel_rtol)
     W1d = _discrete_weight("W1", W1, dt, freqs[0], weight_rule)
     W2d = _discrete_weight("W2", W2, dt, freqs[1], weight_rule)
     Wnd = None if sensor_noise is None else _discrete_weight("sensor_noise", sensor_noise, dt, freqs[2],

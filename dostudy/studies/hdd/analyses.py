@@ -10,6 +10,7 @@ import itertools
 import math
 from dataclasses import asdict, dataclass
 
+import control
 import numpy as np
 import pandas as pd
 from scipy import integrate, linalg, optimize, signal
@@ -20,7 +21,7 @@ from ...errors import InvalidParameterError
 from ...lti.convert import as_ss
 from ...lti.freqresp import freqresp
 from ...lti.margins import loop_margins
-from ...lti.realize import diagonal_balance
+from ...lti.realize import balance_arrays, diagonal_balance
 from ...validation import check_positive
 from .config import CONFIG
 from .interpretation import INTERPRETATION_OPTIONS
@@ -364,12 +365,15 @@ def stationary_variance(sys, fs_hz: float = CONFIG.fs_hz) -> float:
     ``int_0^{fs/2} |H(e^{j 2 pi f/fs})|^2 (2/fs) df`` that the Figure-11 cross-check of
     :func:`~.analyses.pes_comparison` evaluates by quadrature), computed without quadrature.
 
+    A discrete ``sys`` (a sampled loop, :mod:`.sampled`) is used as it is: the white input is
+    its own sample sequence and ``fs_hz`` is ignored.
+
     Parameters
     ----------
     sys : LTI
-        Stable continuous-time SISO system (e.g. ``d -> y`` of a servo loop).
+        Stable SISO system (e.g. ``d -> y`` of a servo loop), continuous or discrete.
     fs_hz : float
-        Sampling rate [Hz] of the held white disturbance.
+        Sampling rate [Hz] of the held white disturbance (continuous ``sys`` only).
 
     Returns
     -------
@@ -385,6 +389,8 @@ def stationary_variance(sys, fs_hz: float = CONFIG.fs_hz) -> float:
     (0.462117157, 0.462117157)
     """
     fs = check_positive("fs_hz", fs_hz)
+    if getattr(sys, "dt", 0):
+        return _discrete_variance(sys)
     s = as_ss(sys, "sys", siso=True)
     if s.nstates == 0:
         return float(np.asarray(s.D, dtype=float)[0, 0] ** 2)
@@ -392,6 +398,21 @@ def stationary_variance(sys, fs_hz: float = CONFIG.fs_hz) -> float:
     A, B, C, D = (np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
     if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
         return math.inf
+    X = linalg.solve_discrete_lyapunov(A, B @ B.T)
+    return float((C @ X @ C.T + D @ D.T)[0, 0])
+
+
+def _discrete_variance(sys) -> float:
+    """``sum_k h[k]^2`` of a discrete SISO model by the discrete Lyapunov equation (``inf`` if unstable)."""
+    S = control.ss(sys)
+    if S.ninputs != 1 or S.noutputs != 1:
+        raise InvalidParameterError(f"sys must be SISO, got {S.noutputs}x{S.ninputs}")
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (S.A, S.B, S.C, S.D))
+    if A.shape[0] == 0:
+        return float(D[0, 0] ** 2)
+    if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
+        return math.inf
+    A, B, C, _ = balance_arrays(A, B, C)  # a diagonal similarity: the variance is unchanged
     X = linalg.solve_discrete_lyapunov(A, B @ B.T)
     return float((C @ X @ C.T + D @ D.T)[0, 0])
 
