@@ -19,6 +19,7 @@ from hypothesis import HealthCheck, Phase, assume, event, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
+from dostudy.do.discrete import z_response
 from dostudy.errors import (
     InfeasibleError,
     InvalidParameterError,
@@ -28,7 +29,7 @@ from dostudy.errors import (
     VerificationError,
 )
 from dostudy.lti.sampling import zoh_with_delay
-from dostudy.models import ModelType, hdd_models, random_plant, sp_weight, table2_weights
+from dostudy.models import ModelType, classify, hdd_models, random_plant, sp_weight, table2_weights
 from dostudy.models.weights import discretize_weight, sensor_noise_weight, weight_bandwidth_hz
 from dostudy.synthesis.design import design_q
 from dostudy.synthesis.plant import fictitious_plant
@@ -245,6 +246,7 @@ def hdd_models_and_weights():
         (dict(dt=DT_26K, weight_rule="euler"), "weight_rule"),
         (dict(dt=DT_26K, weight_frequencies_hz=(1e3,)), "2 or 3"),
         (dict(dt=DT_26K, stable_q="sometimes"), "stable_q"),
+        (dict(inverse_model="realized"), "discrete-time realization"),
         (dict(dt=DT_26K, sensor_noise=None, W1=None), "W1"),
     ],
 )
@@ -345,3 +347,18 @@ def test_theorem1_property_infeasible_cases_are_few():
     for r in REASONS:
         print("  ", r)
     assert total <= N_EXAMPLES // 4, f"{total} of {RUN['examples']} examples infeasible: {dict(INFEASIBLE)}"
+
+
+@pytest.mark.parametrize("fraction", [0.0, 0.5, 1.0])
+def test_realized_inverse_puts_the_causality_delay_in_the_fictitious_plant(hdd_models_and_weights, fraction):
+    # P = z^-d P_id,d A/(gain B_s B_bar): the Q-loop of Theorem 1 is the realized DO loop
+    m, W1, W2 = hdd_models_and_weights
+    qr = design_q(m.P_id, m.P_n, W1, W2, dt=DT_26K, delay=fraction * DT_26K, inverse_model="realized")
+    qa = design_q(m.P_id, m.P_n, W1, W2, dt=DT_26K, delay=fraction * DT_26K, inverse_model="allpass")
+    Pn_d = zoh_with_delay(m.P_n, DT_26K, fraction * DT_26K)
+    d = classify(Pn_d).relative_degree
+    w = np.geomspace(10.0, 0.999 * math.pi / DT_26K, 300)
+    zr = lambda s: z_response(s, w)  # noqa: E731
+    assert_allclose(zr(qr.fictitious_plant), zr(qa.fictitious_plant) * np.exp(-1j * w * DT_26K * d),
+                    rtol=1e-6, atol=0)
+    assert qr.theorem1.stable and qr.gamma > qa.gamma

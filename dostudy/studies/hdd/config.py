@@ -29,6 +29,19 @@ def _pair(name: str, value, *, positive: bool = True) -> tuple[float, float]:
     return lo, hi
 
 
+def _ascending(name: str, value, *, above: float) -> tuple[float, ...]:
+    """A non-empty strictly increasing tuple of finite numbers, all ``> above``."""
+    try:
+        vals = tuple(check_finite(f"{name}[i]", v) for v in value)
+    except TypeError as exc:
+        raise InvalidParameterError(f"{name} must be a sequence of numbers, got {value!r}") from exc
+    if not vals or any(b <= a for a, b in zip(vals, vals[1:], strict=False)) or vals[0] <= above:
+        raise InvalidParameterError(
+            f"{name} must be non-empty, strictly increasing and above {above:g}, got {value!r}"
+        )
+    return vals
+
+
 @dataclass(frozen=True)
 class StudyConfig:
     """The HDD study's choices (frozen; every field validated).
@@ -82,6 +95,17 @@ class StudyConfig:
         Realizability rule, part 2: on this band [Hz] ``|C_DO|`` exceeds the outer
         controller's ``|C|`` by at most ``cdo_excess_max_db`` [dB] (60 dB: a factor 1000 in
         the current commanded from sensor noise), and ``|C_DO|`` does not rise above 1 MHz.
+    sampled_rates_hz : tuple of float
+        Sample rates of the sampled-servo comparison [Hz] (issue 10: 20, 26.4, 50, 100 kHz;
+        26.4 kHz is the PES rate of the public NSS HDD benchmark).
+    sampled_delays : tuple of float
+        Input delays of that comparison [samples] (0, 1/2, 1).
+    sampled_scan_hz : tuple of float
+        The finer rate scan that finds the lowest working rate of each route [Hz].
+    sampled_scan_delay : float
+        The delay of that scan [samples] (one sample: a computation delay of a full period).
+    servo_rate_hz, servo_delay_samples : float
+        The target servo clock: 26.4 kHz with one sample of delay.
 
     Examples
     --------
@@ -125,6 +149,13 @@ class StudyConfig:
     q_rolloff_max_db: float = -20.0
     cdo_excess_band_hz: tuple[float, float] = (1.0e5, 1.0e6)
     cdo_excess_max_db: float = 60.0
+    sampled_rates_hz: tuple[float, ...] = (20.0e3, 26.4e3, 50.0e3, 100.0e3)
+    sampled_delays: tuple[float, ...] = (0.0, 0.5, 1.0)
+    sampled_scan_hz: tuple[float, ...] = (8.0e3, 10.0e3, 12.0e3, 14.0e3, 16.0e3, 18.0e3, 20.0e3, 23.0e3,
+                                          26.4e3, 30.0e3, 35.0e3, 40.0e3, 50.0e3, 70.0e3, 100.0e3)
+    sampled_scan_delay: float = 1.0
+    servo_rate_hz: float = 26.4e3
+    servo_delay_samples: float = 1.0
 
     def __post_init__(self) -> None:
         a = check_finite("alpha", self.alpha)
@@ -158,6 +189,14 @@ class StudyConfig:
                 f"got {self.noise_weight_gains!r}"
             )
         set_("noise_weight_gains", gains)
+        for k, lo in (("sampled_rates_hz", 0.0), ("sampled_delays", -1.0), ("sampled_scan_hz", 0.0)):
+            set_(k, _ascending(k, getattr(self, k), above=lo))
+        set_("servo_rate_hz", check_positive("servo_rate_hz", self.servo_rate_hz))
+        for k in ("sampled_scan_delay", "servo_delay_samples"):
+            v = check_finite(k, getattr(self, k))
+            if v < 0:
+                raise InvalidParameterError(f"{k} must be >= 0 samples (a delay), got {v!r}")
+            set_(k, v)
         if self.noise_weight_hf_ratio < 1.0:
             raise InvalidParameterError(
                 f"noise_weight_hf_ratio must be >= 1, got {self.noise_weight_hf_ratio}"

@@ -12,12 +12,17 @@ loop exactly at the sample instants:
 * two routes to a DO in ``z``:
 
   ``"direct"``
-      the direct discrete design: ``design_q`` on the sampled models
-      (``P_id,d P_n,d^-1``, weights by prewarped Tustin, Theorem 1 checked in the unit circle),
-      realized by ``do_controller`` in ``z`` with the all-pass based inverse and the delay
-      ``z^-k`` that makes it causal (no compensator: in ``z`` the delay alone suffices,
-      Table 3 in ``z``; the continuous compensator of eq. (23) sits at 6-13 kHz, at or above
-      the Nyquist frequency of the slower rates);
+      the direct discrete design: ``design_q`` on the sampled models (weights by prewarped
+      Tustin, Theorem 1 checked in the unit circle), realized by ``do_controller`` in ``z`` with
+      the all-pass based inverse and the delay ``z^-d`` that makes it causal (no compensator:
+      in ``z`` the delay alone suffices, Table 3 in ``z``; the continuous compensator of
+      eq. (23) sits at 6-13 kHz, at or above the Nyquist frequency of the slower rates).  Q is
+      designed for the *realized* fictitious plant ``z^-d P_id,d A/(gain B_s B_bar)``
+      (``inverse_model="realized"``), so Theorem 1 covers the DO loop that is built;
+  ``"direct_allpass"``
+      the same with ``inverse_model="allpass"``: the fictitious plant ``P_id,d P_n,d^-1``
+      without the causality delay (it cancels against the delay in ``P_n,d``), which the
+      realized DO then adds to a loop that was not designed for it;
   ``"tustin"``, ``"zoh"``, ``"matched"``
       the study's continuous ``C_DO`` (eq. 21 with the compensator of eq. 23) discretized:
       Tustin prewarped at the plant resonance, zero-order hold, matched pole-zero.
@@ -44,7 +49,7 @@ from ...do.metric import nyquist_metrics
 from ...do.observer import do_controller
 from ...errors import DostudyError, InvalidParameterError
 from ...lti.realize import cascade_from_roots, diagonal_balance
-from ...lti.sampling import zoh_with_delay
+from ...lti.sampling import zoh_closed_loop_response, zoh_with_delay
 from ...servo.loop import ServoLoop, servo_loop
 from ...synthesis.design import QDesign, design_q
 from ...validation import check_finite, check_positive
@@ -63,14 +68,22 @@ __all__ = [
     "route_table",
     "lowest_working_rate",
     "pes_spectrum",
+    "SampledTruth",
+    "sampled_data_truth",
 ]
 
 #: The two routes: the direct discrete design, and the three discretizations of the continuous C_DO.
 DISCRETIZATIONS = ("tustin", "zoh", "matched")
-ROUTES = ("direct", *DISCRETIZATIONS)
+#: ``"direct"`` designs Q on the realized fictitious plant (``inverse_model="realized"``: the DO's
+#: causality delay included); ``"direct_allpass"`` is the alternative that leaves it out.
+DIRECT_ROUTES = {"direct": "realized", "direct_allpass": "allpass"}
+ROUTES = (*DIRECT_ROUTES, *DISCRETIZATIONS)
 
 #: How the outer controller of eq. (28) is mapped to ``z`` (every route shares it).
 OUTER_RULE = "Tustin prewarped at the outer crossover"
+
+#: The synthesis route of the direct design (``design_q(method=...)``).
+DIRECT_METHOD = "riccati"
 
 #: The design levels of the Q filter (as in the continuous study: the paper's problem, or the
 #: study's realizable noise-aware level).
@@ -119,7 +132,7 @@ class SampledDesign:
     design_level : str
         ``"realizable"`` or ``"paper"``.
     status : str
-        ``"ok"`` (stable loop), ``"unstable"`` or ``"design failed: <reason>"``.
+        ``"ok"`` (stable loop), ``"unstable"`` or ``"design failed"`` (then see ``reason``).
     stable : bool
         The whole sampled loop (plant, outer controller, DO: every state) inside ``|z| < 1``.
     r1, gm_db, pm_deg, crossover_hz : float
@@ -131,8 +144,10 @@ class SampledDesign:
         ``100 (var / var_no_DO - 1)``: negative is better than no DO.
     cdo_peak_db, cdo_peak_hz : float
         ``max |C_DO(e^{j w dt})|`` up to the Nyquist frequency [dB] and where [Hz].
-    cdo_nyquist_db, c_nyquist_db : float
-        ``|C_DO|`` and the outer ``|C|`` at the Nyquist frequency [dB].
+    cdo_nyquist_db : float
+        ``|C_DO|`` at the Nyquist frequency [dB].
+    c_peak_db : float
+        ``max |C(e^{j w dt})|`` of the outer controller, for scale [dB].
     cdo_pole_radius : float
         Largest pole modulus of ``C_DO`` [-].
     gamma : float or None
@@ -140,6 +155,8 @@ class SampledDesign:
     q_design : QDesign or None
     C_DO : control.StateSpace or None
     loop : ServoLoop or None
+    reason : str
+        Why the design failed (the synthesis error's first clause; empty otherwise).
     """
 
     setup: SampledSetup
@@ -156,12 +173,13 @@ class SampledDesign:
     cdo_peak_db: float
     cdo_peak_hz: float
     cdo_nyquist_db: float
-    c_nyquist_db: float
+    c_peak_db: float
     cdo_pole_radius: float
     gamma: float | None
     q_design: QDesign | None
     C_DO: control.StateSpace | None
     loop: ServoLoop | None
+    reason: str = ""
 
 
 def _check_rate_delay(rate_hz, delay_samples) -> tuple[float, float]:
@@ -251,7 +269,7 @@ def _judge(st: SampledSetup, route: str, level: str, C_DO, qd, gamma) -> Sampled
     w = np.geomspace(1e-4 * nyq, nyq, 4000)
     mag = np.abs(z_response(C_DO, w))
     k = int(np.argmax(mag))
-    cmag = abs(complex(z_response(st.C, np.array([nyq]))[0]))
+    cmag = float(np.max(np.abs(z_response(st.C, w))))
     return SampledDesign(
         setup=st, route=route, design_level=level,
         status="ok" if loop.stable else "unstable", stable=loop.stable,
@@ -259,7 +277,7 @@ def _judge(st: SampledSetup, route: str, level: str, C_DO, qd, gamma) -> Sampled
         crossover_hz=float(nm.margins.crossover_w / (2 * math.pi)),
         pes_variance=float(var), pes_change_pct=float(change),
         cdo_peak_db=_db(float(mag[k])), cdo_peak_hz=float(w[k] / (2 * math.pi)),
-        cdo_nyquist_db=_db(float(mag[-1])), c_nyquist_db=_db(cmag),
+        cdo_nyquist_db=_db(float(mag[-1])), c_peak_db=_db(cmag),
         cdo_pole_radius=float(np.max(np.abs(np.linalg.eigvals(C_DO.A)), initial=0.0)),
         gamma=gamma, q_design=qd, C_DO=C_DO, loop=loop,
     )
@@ -267,30 +285,32 @@ def _judge(st: SampledSetup, route: str, level: str, C_DO, qd, gamma) -> Sampled
 
 def _failed(st: SampledSetup, route: str, level: str, reason: str) -> SampledDesign:
     nan = math.nan
-    return SampledDesign(st, route, level, f"design failed: {reason}", False, nan, nan, nan, nan,
-                         math.inf, math.inf, nan, nan, nan, nan, nan, None, None, None, None)
+    return SampledDesign(st, route, level, "design failed", False, nan, nan, nan, nan,
+                         math.inf, math.inf, nan, nan, nan, nan, nan, None, None, None, None, reason)
 
 
 @functools.lru_cache(maxsize=512)
-def _design(rate_hz: float, delay_samples: float, route: str, design_level: str,
-            inverse_model: str) -> SampledDesign:
+def _design(rate_hz: float, delay_samples: float, route: str, design_level: str) -> SampledDesign:
     st = _setup(rate_hz, delay_samples)
-    if route == "direct":
+    if route in DIRECT_ROUTES:
         m, W1, W2, _ = _base()
         gain = _noise_gain(design_level)
         try:
+            # the Riccati route only: where it finds no controller the LMI fallback of "auto"
+            # takes minutes per rate and a rate scan only needs to know that the route stops
             qd = design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(gain) if gain else None,
-                          dt=st.dt, delay=st.delay_s, inverse_model=inverse_model)
+                          dt=st.dt, delay=st.delay_s, inverse_model=DIRECT_ROUTES[route],
+                          method=DIRECT_METHOD)
             do = do_controller(qd, st.P_n)
         except DostudyError as exc:
-            return _failed(st, route, design_level, f"{type(exc).__name__}: {exc}")
+            return _failed(st, route, design_level, f"{type(exc).__name__}: {str(exc).split(';')[0]}")
         return _judge(st, route, design_level, control.ss(do.C_DO), qd, float(qd.gamma))
     C_DO = _discretize(_continuous_cdo(design_level), st.dt, route)
     return _judge(st, route, design_level, C_DO, None, None)
 
 
 def sampled_design(rate_hz: float, delay_samples: float = 1.0, route: str = "direct", *,
-                   design_level: str = "realizable", inverse_model: str = "allpass") -> SampledDesign:
+                   design_level: str = "realizable") -> SampledDesign:
     """One route's DO on the HDD loop sampled at ``rate_hz`` [Hz] with ``delay_samples`` of delay (cached).
 
     Parameters
@@ -299,14 +319,11 @@ def sampled_design(rate_hz: float, delay_samples: float = 1.0, route: str = "dir
         Sample rate [Hz].
     delay_samples : float
         Input delay [samples], ``>= 0`` (fractions allowed: an exact augmented-state model).
-    route : {"direct", "tustin", "zoh", "matched"}
-        The direct discrete design or a discretization of the continuous ``C_DO`` (module docstring).
+    route : {"direct", "direct_allpass", "tustin", "zoh", "matched"}
+        The direct discrete design (on the realized fictitious plant, or without its causality
+        delay) or a discretization of the continuous ``C_DO`` (module docstring).
     design_level : {"realizable", "paper"}
         The study's realizable noise-aware Q (default) or the paper's own problem.
-    inverse_model : {"allpass", "exact"}
-        Direct route: the nominal inverse of the fictitious plant (``design_q``); the all-pass
-        based one is well defined for every delay (a fractional delay puts a sampling zero
-        outside the unit circle).
 
     Returns
     -------
@@ -324,9 +341,7 @@ def sampled_design(rate_hz: float, delay_samples: float = 1.0, route: str = "dir
     if route not in ROUTES:
         raise InvalidParameterError(f"route must be one of {ROUTES}, got {route!r}")
     _noise_gain(design_level)
-    if inverse_model not in ("allpass", "exact"):
-        raise InvalidParameterError(f"inverse_model must be 'allpass' or 'exact', got {inverse_model!r}")
-    return _design(rate, delay, route, design_level, inverse_model)
+    return _design(rate, delay, route, design_level)
 
 
 def route_table(rates_hz, delays_samples, routes=ROUTES, design_levels=("realizable",)) -> pd.DataFrame:
@@ -335,7 +350,8 @@ def route_table(rates_hz, delays_samples, routes=ROUTES, design_levels=("realiza
     Columns: ``rate_hz``, ``delay_samples``, ``route`` (``"none"`` for no DO), ``design_level``,
     ``status``, ``stable``, ``r1``, ``gm_db``, ``pm_deg``, ``crossover_hz``, ``pes_change_pct``
     (vs no DO at the same rate and delay), ``better_than_no_do``, ``cdo_peak_db``,
-    ``cdo_peak_hz``, ``cdo_nyquist_db``, ``c_nyquist_db``, ``cdo_pole_radius``, ``gamma``.
+    ``cdo_peak_hz``, ``cdo_nyquist_db``, ``c_peak_db``, ``cdo_pole_radius``, ``gamma``,
+    ``reason``.
     """
     rows = []
     for rate in rates_hz:
@@ -358,8 +374,8 @@ def route_table(rates_hz, delays_samples, routes=ROUTES, design_levels=("realiza
                         crossover_hz=r.crossover_hz, pes_change_pct=r.pes_change_pct,
                         better_than_no_do=bool(r.stable and st.none.stable and r.pes_change_pct < 0),
                         cdo_peak_db=r.cdo_peak_db, cdo_peak_hz=r.cdo_peak_hz,
-                        cdo_nyquist_db=r.cdo_nyquist_db, c_nyquist_db=r.c_nyquist_db,
-                        cdo_pole_radius=r.cdo_pole_radius, gamma=r.gamma,
+                        cdo_nyquist_db=r.cdo_nyquist_db, c_peak_db=r.c_peak_db,
+                        cdo_pole_radius=r.cdo_pole_radius, gamma=r.gamma, reason=r.reason,
                     ))
     return pd.DataFrame(rows)
 
@@ -412,3 +428,73 @@ def pes_spectrum(loop: ServoLoop, f_hz) -> tuple[np.ndarray, np.ndarray]:
     psd = np.abs(h) ** 2 * 2.0 * dt
     acc = np.concatenate([[0.0], np.cumsum(0.5 * (psd[1:] + psd[:-1]) * np.diff(f))])
     return psd, acc
+
+
+@dataclass(frozen=True)
+class SampledTruth:
+    """The sampled-data truth of one design: the continuous plant in the loop, exactly.
+
+    Attributes
+    ----------
+    t, y : numpy.ndarray
+        Sample instants [s] and the PES read there [rad], from the exact sampled-data
+        simulation (:func:`dostudy.lti.sampling.zoh_closed_loop_response`: the continuous
+        ``P_id`` stepped by matrix exponentials, the ZOH, the delay, the discrete controller).
+    y_discrete : numpy.ndarray
+        The same PES from the discrete loop model (``servo_loop`` of the sampled plant).
+    t_fine, y_fine : numpy.ndarray
+        The continuous head position between the samples [s], [rad].
+    max_rel_diff : float
+        ``max |y - y_discrete| / max |y|``: the discrete analysis at the sample instants
+        against the truth (issue 10: at most ``1e-9``).
+    intersample_ratio : float
+        ``max |y_fine| / max |y|``: how much larger the position gets between the samples.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    y_discrete: np.ndarray
+    t_fine: np.ndarray
+    y_fine: np.ndarray
+    max_rel_diff: float
+    intersample_ratio: float
+
+
+def sampled_data_truth(design: SampledDesign, *, n_samples: int = 2000, oversample: int = 8,
+                       seed: int = 0) -> SampledTruth:
+    """Simulate a sampled design with the continuous plant and compare with its discrete model.
+
+    The input disturbance is the study's unit-variance white sequence (seeded), added to the
+    command and held with it.  ``u[k] = -(C + C_DO)(z) y[k]`` (the parallel wiring).
+
+    Parameters
+    ----------
+    design : SampledDesign
+        A design with a stable loop (``design.stable``).
+    n_samples : int
+        Samples simulated (``>= 10``).
+    oversample : int
+        Points per sample of the intersample grid (``>= 1``).
+    seed : int
+        Seed of :func:`numpy.random.default_rng` for the disturbance.
+    """
+    if design.loop is None or not design.stable:
+        raise InvalidParameterError(
+            f"the {design.route} design at {design.setup.rate_hz:g} Hz has no stable loop "
+            f"(status {design.status!r}): nothing to simulate"
+        )
+    if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 10:
+        raise InvalidParameterError(f"n_samples must be an integer >= 10, got {n_samples!r}")
+    st = design.setup
+    m, _, _, _ = _base()
+    d = np.random.default_rng(seed).standard_normal(int(n_samples))
+    C_tot = control.parallel(st.C, design.C_DO)
+    truth = zoh_closed_loop_response(m.P_id, C_tot, st.dt, st.delay_s, disturbance=d, oversample=oversample)
+    Ty = design.loop.transfer("y")
+    y_d = np.asarray(control.forced_response(Ty, T=np.arange(int(n_samples)) * st.dt, U=d).outputs).ravel()
+    scale = float(np.max(np.abs(truth.y)))
+    return SampledTruth(
+        t=truth.t, y=truth.y, y_discrete=y_d, t_fine=truth.t_fine, y_fine=truth.y_fine,
+        max_rel_diff=float(np.max(np.abs(truth.y - y_d)) / scale),
+        intersample_ratio=float(np.max(np.abs(truth.y_fine)) / scale),
+    )
