@@ -21,7 +21,6 @@ from ..lti.discrete import equivalent_abscissa, is_schur, sample_time, spectral_
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from ..lti.realize import cascade_realization
 from ..lti.sampling import zoh_with_delay
-from ..lti.sections import unit_circle_response
 from ..models.classify import classify, mirrored_model
 from ..models.weights import WEIGHT_RULES, discretize_weight
 from ..validation import check_finite, check_positive
@@ -474,19 +473,12 @@ def _design_q_discrete(P_id, P_n, W1, W2, *, cancel_rtol, stable_q, inverse_mode
         )
     freqs = freqs + (None,) * (3 - len(freqs))
     Pid_d, Pn_d, dt, delay = _discrete_models(P_id, P_n, dt, delay)
-    nominal = Pn_d if inverse_model == "exact" else mirrored_model(Pn_d)
-    seen = Pid_d
     if inverse_model == "realized":
         # the causality delay of the realized DO, z^-d, belongs to the loop Q must stabilize
-        d = classify(Pn_d).relative_degree
-        if d > 0:
-            shift = control.ss(np.eye(d, k=-1), np.eye(d, 1), np.eye(1, d, k=d - 1), [[0.0]], dt)
-            seen = control.series(Pid_d, shift)
-    P = fictitious_plant(seen, nominal, cancel_rtol=cancel_rtol)
-    if inverse_model == "realized":
-        # a pole-zero pair at z = 0 survives the cancellation (the shift against the nominal's
-        # own delay) and makes the Riccati route's rank test fail on the unit circle: drop it
-        P = _minimal_on_circle(P, cancel_rtol)
+        P = _realized_plant(Pid_d, Pn_d, dt, cancel_rtol)
+    else:
+        nominal = Pn_d if inverse_model == "exact" else mirrored_model(Pn_d)
+        P = fictitious_plant(Pid_d, nominal, cancel_rtol=cancel_rtol)
     W1d = _discrete_weight("W1", W1, dt, freqs[0], weight_rule)
     W2d = _discrete_weight("W2", W2, dt, freqs[1], weight_rule)
     Wnd = None if sensor_noise is None else _discrete_weight("sensor_noise", sensor_noise, dt, freqs[2],
@@ -518,20 +510,22 @@ def _design_q_discrete(P_id, P_n, W1, W2, *, cancel_rtol, stable_q, inverse_mode
     return design
 
 
-def _minimal_on_circle(P, rtol: float) -> control.StateSpace:
-    """A minimal realization of a discrete ``P`` if its unit-circle response is unchanged to ``rtol``."""
-    S = control.ss(P)
-    try:
-        red = control.minreal(S, tol=None, verbose=False)
-    except Exception:  # noqa: BLE001 - a numerical failure keeps the full realization
-        return S
-    if red.nstates == S.nstates:
-        return S
-    z = np.exp(1j * np.linspace(1e-4, np.pi, 2000))
-    full = unit_circle_response(*(np.asarray(x, dtype=float) for x in (S.A, S.B, S.C, S.D)), z)
-    part = unit_circle_response(*(np.asarray(x, dtype=float) for x in (red.A, red.B, red.C, red.D)), z)
-    err = float(np.max(np.abs(full - part) / np.maximum(np.abs(full), 1e-300)))
-    return red if err <= rtol else S
+def _shift(n: int, dt: float) -> control.StateSpace:
+    """``z^-n`` as a state space (a chain of ``n`` unit delays)."""
+    return control.ss(np.eye(n, k=-1), np.eye(n, 1), np.eye(1, n, k=n - 1), [[0.0]], dt)
+
+
+def _realized_plant(Pid_d, Pn_d, dt, cancel_rtol):
+    """``z^-d P_id,d A/(gain B_s B_bar)``, the fictitious plant of ``inverse_model="realized"``.
+
+    The all-pass route's fictitious plant followed by the chain of ``d`` unit delays: the delay
+    is appended to a plant whose cancellations are already done, so no pole-zero pair at the
+    origin is left for the synthesis (putting the delay first left one, and the Riccati rank
+    test on the unit circle failed).
+    """
+    P = fictitious_plant(Pid_d, mirrored_model(Pn_d), cancel_rtol=cancel_rtol)
+    d = classify(Pn_d).relative_degree
+    return control.series(P, _shift(d, dt)) if d > 0 else P
 
 
 def _shifted(Q: control.StateSpace) -> control.StateSpace | None:
