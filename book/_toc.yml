@@ -11,6 +11,7 @@ parts:
       - file: notebooks/04_compensator_metric
       - file: notebooks/05_hdd_application
       - file: notebooks/06_complete_solutions
+      - file: notebooks/07_sampled_servo
       - file: claims
   - caption: Appendix
     chapters:

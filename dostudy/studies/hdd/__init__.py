@@ -7,10 +7,12 @@
 * :mod:`.design_level` -- the realizability rule that picks the study's Q;
 * :mod:`.baseline` -- the conventional DO at equal robustness, its trade-off and the paper-match search;
 * :mod:`.robustness` -- every design on perturbed plants (resonance and damping maps);
-* :mod:`.claims` -- every quantitative claim against its reproduction.
+* :mod:`.claims` -- every quantitative claim against its reproduction;
+* :mod:`.sampled` -- the DO on a sampled servo: the continuous design discretized against the
+  direct discrete design, at a DSP's rate and delay.
 """
 
-from . import baseline, claims, design_level, robustness
+from . import baseline, claims, design_level, robustness, sampled
 from .analyses import (
     MarginsHz,
     PESResult,
@@ -38,6 +40,7 @@ __all__ = [
     "baseline",
     "design_level",
     "robustness",
+    "sampled",
     "design_level_table",
     "metric_degeneracy",
     "realizable_level",
