@@ -1,9 +1,12 @@
 """Classical margins of the lifted NSS loop on the unit circle at ``Ts`` (facts sheet sec. 5).
 
-:mod:`dostudy.lti.margins` judges continuous loops on the imaginary axis; the benchmark's loop is
-discrete (``L(z) = K_s(z) G(z)`` at ``Ts``, :class:`~.loop.CaseLoop`), so its margins are found
-here on ``z = exp(j 2 pi f Ts)``, ``0 < f <= 1/(2 Ts)``, by the method of
-:func:`discrete_margins`.
+The benchmark's loop is discrete, ``L(z) = K_s(z) G(z)`` at ``Ts`` (:class:`~.loop.CaseLoop`).
+Its margins come from the package's one margin engine, :func:`dostudy.lti.margins.loop_margins`,
+which judges a discrete loop exactly on ``z = exp(j w Ts)`` through the bilinear map; its
+sensitivity peak is the H-infinity norm of the discrete ``S = 1/(1 + L)``
+(:func:`dostudy.lti.hinf_norm`).  This module only builds the open loop of a case as a
+``control.StateSpace`` (:func:`open_loop_model`) and reads the engine's results into the
+benchmark's terms (:class:`DiscreteMargins`, frequencies in [Hz]).
 """
 
 from __future__ import annotations
@@ -11,12 +14,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import control
 import numpy as np
-from scipy import optimize
 
+from ...lti import hinf_norm, loop_margins
 from .loop import CaseLoop
 
-__all__ = ["DiscreteMargins", "discrete_margins"]
+__all__ = ["DiscreteMargins", "discrete_margins", "open_loop_model", "sensitivity_model"]
 
 
 @dataclass(frozen=True)
@@ -36,7 +40,7 @@ class DiscreteMargins:
         Largest ``-20 log10 |L|`` over the phase crossovers with ``|L| > 1`` [dB]: the gain
         reduction that destabilizes (negative; ``-inf`` if none).
     sensitivity_peak_db : float
-        ``max |1/(1 + L)|`` [dB].
+        ``max |1/(1 + L)|`` on the unit circle [dB].
     sensitivity_peak_hz : float
         Where it is attained [Hz].
     phase_margin_hz, gain_margin_hz : float
@@ -53,80 +57,70 @@ class DiscreteMargins:
     gain_margin_hz: float = math.nan
 
 
-def _grid_hz(poles: np.ndarray, ts: float, n_linear: int) -> np.ndarray:
-    """Dense grid on ``(0, f_Nyquist]`` [Hz]: log below 200 Hz, linear above, clustered at resonances."""
-    f_nyq = 0.5 / ts
-    parts = [np.geomspace(0.5, 200.0, 400), np.linspace(f_nyq / n_linear, f_nyq, n_linear)]
-    mag = np.abs(poles)
-    for p in poles[(mag > 0.5) & (mag < 1.0) & (poles.imag > 0)]:
-        # a lightly damped pole: half-power half-width ~ -ln|p| / (2 pi Ts) [Hz]
-        f0, bw = np.angle(p) / (2 * math.pi * ts), -math.log(abs(p)) / (2 * math.pi * ts)
-        parts.append(f0 + bw * np.linspace(-6.0, 6.0, 49))
-    f = np.unique(np.concatenate(parts))
-    return f[(f > 0) & (f <= f_nyq)]
+def open_loop_model(case: CaseLoop) -> control.StateSpace:
+    """``L = K_s G`` of one case as a discrete ``control.StateSpace`` at ``Ts`` [-].
+
+    ``G`` is the lifted path from the held ``u_s`` [A] to ``y`` [track] (input 0 of
+    :attr:`~.loop.CaseLoop.lifted`), ``K_s`` the slow controller; state ``[x_G; x_K]``.
+    """
+    G, K = case.lifted, case.slow_controller
+    ng, nk = G.n, K.n
+    bg, dg = G.B[:, :1], G.D[:, :1]
+    A = np.block([[G.A, bg @ K.C], [np.zeros((nk, ng)), K.A]])
+    B = np.vstack([bg @ K.D, K.B])
+    C = np.hstack([G.C, dg @ K.C])
+    D = dg @ K.D
+    return control.ss(A, B, C, D, case.sample_time)
 
 
-def discrete_margins(case: CaseLoop, *, n_linear: int = 8000) -> DiscreteMargins:
+def sensitivity_model(case: CaseLoop) -> control.StateSpace:
+    """``S = 1/(1 + L)`` of one case (output disturbance -> PES) at ``Ts`` [-].
+
+    Its state matrix is that of :attr:`~.loop.CaseLoop.closed_loop` up to the state order, so
+    it is stable exactly when the case is.
+    """
+    return control.feedback(control.ss([], [], [], [[1.0]], case.sample_time), open_loop_model(case))
+
+
+def discrete_margins(case: CaseLoop) -> DiscreteMargins:
     """Margins and sensitivity peak of ``L = K_s G`` of one case at ``Ts`` (unit circle).
 
-    Method: ``L(e^{j 2 pi f Ts})`` on a dense grid (log-spaced 0.5-200 Hz, ``n_linear`` linear
-    points up to the Nyquist frequency, and 49 points across +-6 half-widths of every lightly
-    damped pole of ``L``); every sign change of ``log|L|`` (gain crossover) and of ``Im L`` with
-    ``Re L < 0`` (phase crossover) is refined with :func:`scipy.optimize.brentq` on the exact
-    response, the sensitivity peak with a bounded scalar maximization between the grid
-    neighbours of the largest grid value.  ``z = -1`` (Nyquist) counts as a phase crossover when
-    ``L(-1) < 0``.
+    Method: :func:`dostudy.lti.loop_margins` of :func:`open_loop_model` (every crossing on the
+    engine's adaptive grid, refined).  ``z = -1`` (the Nyquist frequency, where the bilinear
+    map sends the frequency to infinity) counts as a phase crossover when ``L(-1) < 0``.  The
+    sensitivity peak is the H-infinity norm of :func:`sensitivity_model` when the case is
+    stable; for an unstable case (infinite norm) the peak of ``|S|`` on the circle is read
+    from the engine's modulus margin, ``1 / min |1 + L|``.
     """
+    L = open_loop_model(case)
     ts = case.sample_time
-    poles = np.concatenate([np.linalg.eigvals(case.lifted.A), np.linalg.eigvals(case.slow_controller.A)])
-    f = _grid_hz(poles, ts, n_linear)
-
-    def L(fr):
-        return case.open_loop(np.exp(2j * math.pi * np.atleast_1d(fr) * ts))
-
-    h = L(f)
-    mag = np.abs(h)
-    logmag = np.log(mag)
-    gain_cross = _roots(lambda x: math.log(abs(L(x)[0])), f, logmag)
-    down = [fc for fc in gain_cross if abs(L(fc * (1 + 1e-7))[0]) < 1.0]
-    pm = [180.0 - abs(math.degrees(np.angle(L(fc)[0]))) for fc in gain_cross]
-    phase_cross = [fc for fc in _roots(lambda x: L(x)[0].imag, f, h.imag) if L(fc)[0].real < 0]
-    gains = [abs(L(fc)[0]) for fc in phase_cross]
-    if h[-1].real < 0 and f[-1] == 0.5 / ts:
-        gains.append(abs(h[-1]))
-        phase_cross.append(float(f[-1]))
-    upper = [(-20 * math.log10(gm), fc) for gm, fc in zip(gains, phase_cross, strict=True) if gm < 1.0]
-    lower = [-20 * math.log10(gm) for gm in gains if gm > 1.0]
-    i_pm = int(np.argmin(pm)) if pm else -1
-    sens = 1.0 / np.abs(1.0 + h)
-    i = int(np.argmax(sens))
-    lo, hi = f[max(i - 1, 0)], f[min(i + 1, f.size - 1)]
-    res = optimize.minimize_scalar(lambda x: -1.0 / abs(1.0 + L(x)[0]), bounds=(lo, hi), method="bounded",
-                                   options={"xatol": 1e-6 * max(lo, 1.0)})
-    s_pk, f_pk = (-res.fun, res.x) if -res.fun > sens[i] else (sens[i], f[i])
+    m = loop_margins(L)
+    hz = 1.0 / (2.0 * math.pi)
+    gains = [float(g) for g in m.gain_margins]  # 1/|L| at each phase crossover
+    where = [float(w) * hz for w in m.w_phase_crossings]
+    l_nyq = _value_at_nyquist(L)
+    if l_nyq < 0.0 and not any(math.isclose(f, 0.5 / ts, rel_tol=1e-9) for f in where):
+        gains.append(1.0 / abs(l_nyq))
+        where.append(0.5 / ts)
+    upper = [(20.0 * math.log10(g), f) for g, f in zip(gains, where, strict=True) if g > 1.0]
+    lower = [20.0 * math.log10(g) for g in gains if g < 1.0]
+    if case.stable:
+        peak, w_peak = hinf_norm(sensitivity_model(case), return_frequency=True)
+    else:
+        peak, w_peak = 1.0 / m.modulus_margin, m.w_modulus
     return DiscreteMargins(
-        crossover_hz=float(min(down)) if down else math.nan,
-        phase_margin_deg=float(pm[i_pm]) if pm else math.inf,
+        crossover_hz=float(m.crossover_w * hz) if math.isfinite(m.crossover_w) else math.nan,
+        phase_margin_deg=float(m.pm_deg),
         gain_margin_db=float(min(upper)[0]) if upper else math.inf,
         lower_gain_margin_db=float(max(lower)) if lower else -math.inf,
-        sensitivity_peak_db=float(20 * math.log10(s_pk)),
-        sensitivity_peak_hz=float(f_pk),
-        phase_margin_hz=float(gain_cross[i_pm]) if pm else math.nan,
+        sensitivity_peak_db=float(20.0 * math.log10(peak)),
+        sensitivity_peak_hz=float(w_peak * hz),
+        phase_margin_hz=float(m.w_pm * hz),
         gain_margin_hz=float(min(upper)[1]) if upper else math.nan,
     )
 
 
-def _roots(fun, x: np.ndarray, vals: np.ndarray) -> list[float]:
-    """Refined sign changes of ``fun`` between grid neighbours (``vals = fun(x)`` on the grid)."""
-    out = []
-    for i in np.nonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0)[0]:
-        fa, fb = fun(x[i]), fun(x[i + 1])
-        if fa == 0.0 or fb == 0.0:
-            out.append(float(x[i] if fa == 0.0 else x[i + 1]))
-        elif fa * fb < 0:
-            out.append(optimize.brentq(fun, x[i], x[i + 1], xtol=1e-9))
-        else:
-            # the vectorized and the scalar evaluation disagree in sign at a root on the grid
-            # point itself (rounding): the linear interpolation of the grid values is as exact
-            out.append(float(x[i] - vals[i] * (x[i + 1] - x[i]) / (vals[i + 1] - vals[i])))
-    return out
+def _value_at_nyquist(L: control.StateSpace) -> float:
+    """``L(-1) = C (-I - A)^-1 B + D`` by one linear solve (real for a real model) [-]."""
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (L.A, L.B, L.C, L.D))
+    return float((C @ np.linalg.solve(-np.eye(A.shape[0]) - A, B) + D)[0, 0])

@@ -174,3 +174,42 @@ def test_modal_response_equals_the_linear_solve_and_falls_back_when_defective(no
     slow = ModalResponse(jordan, 0)
     assert not slow.modal
     assert_allclose(slow(z), 1.0 / (z - 0.5) ** 2, rtol=1e-12)
+
+
+def _integrator_case(a: float, ts: float = 1e-4):
+    """``L(z) = a / (z - 1)`` at ``Ts``: plant ``1/s`` lifted over two fast steps, slow gain ``a / Ts``."""
+    return build_case_loop(control.tf([1.0], [1.0, 0.0]), sample_time=ts, input_sample_time=ts / 2,
+                           input_delay=0.0, loop_gain=1.0, slow_controller=control.tf([a / ts], [1.0], ts),
+                           fast_controller=control.tf([1.0], [1.0], ts / 2))
+
+
+@pytest.mark.parametrize("a", [0.3, 1.2])
+def test_margins_of_a_sampled_integrator_in_closed_form(a):
+    # L = a/(z - 1): |L| = 1 at theta = 2 asin(a/2), phase margin 90 - theta/2 [deg]; the only phase
+    # crossover is the Nyquist frequency, L(-1) = -a/2 (upper gain margin 20 log10(2/a)); the peak of
+    # |S| = |z - 1| / |z - 1 + a| is 2/(2 - a) there
+    ts = 1e-4
+    m = discrete_margins(_integrator_case(a, ts))
+    theta = 2.0 * math.asin(a / 2.0)
+    assert_allclose(m.crossover_hz, theta / (2 * math.pi * ts), rtol=1e-9)
+    assert_allclose(m.phase_margin_deg, 90.0 - math.degrees(theta) / 2.0, rtol=1e-9)
+    assert_allclose(m.gain_margin_db, 20 * math.log10(2.0 / a), rtol=1e-9)
+    assert_allclose(m.gain_margin_hz, 0.5 / ts, rtol=1e-12)
+    assert m.lower_gain_margin_db == -math.inf
+    assert_allclose(m.sensitivity_peak_db, 20 * math.log10(2.0 / (2.0 - a)), rtol=1e-6)
+    assert_allclose(m.sensitivity_peak_hz, 0.5 / ts, rtol=1e-6)
+
+
+def test_an_unstable_case_still_has_its_sensitivity_peak_on_the_circle(plants_v2, controllers):
+    # beyond the gain margin the H-infinity norm of S is infinite, the peak of |S| on the circle is not
+    case = make_case(plants_v2, 1, 3.0, controllers)
+    assert not case.stable
+    m = discrete_margins(case)
+    f = np.linspace(1.0, 0.5 / case.sample_time, 400_001)
+    L = case.open_loop(np.exp(2j * math.pi * f * case.sample_time))
+    assert_allclose(m.sensitivity_peak_db, np.max(-20 * np.log10(np.abs(1 + L))), atol=0.01)
+    # |L| > 1 at the phase crossover: the gain reduction that re-stabilizes lands on the nominal
+    # loop's upper gain margin (both are the gain where that crossing passes through -1)
+    m_nom = discrete_margins(make_case(plants_v2, 1, 1.0, controllers))
+    assert m.lower_gain_margin_db < 0 < m.gain_margin_db
+    assert_allclose(3.0 * 10 ** (m.lower_gain_margin_db / 20), 10 ** (m_nom.gain_margin_db / 20), rtol=1e-9)
