@@ -5,6 +5,7 @@ import math
 
 import control
 import numpy as np
+import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
@@ -207,9 +208,16 @@ def test_fig9_time_responses(study):
 
 @pytest.mark.slow
 def test_interpretation_sweep_small():
-    df = hdd.interpretation_sweep({"reference": ("no_do", "conventional")}, pes_duration_s=0.5)
+    options = {"reference": ("no_do", "conventional")}
+    df = hdd.interpretation_sweep(options, pes_duration_s=0.5)
     assert len(df) == 2
     assert not df.isna().any().any()
+    assert list(df["reference"]) == ["no_do", "conventional"]  # itertools.product order
+    # worker processes (cold caches, fresh interpreters) give the same frame, float for float
+    pd.testing.assert_frame_equal(
+        hdd.interpretation_sweep(options, pes_duration_s=0.5, executor="process", max_workers=2), df,
+        check_exact=True,
+    )
 
 
 #: amplitude [-] and frequency [Hz] of the components of the Figure-9 disturbance

@@ -23,6 +23,7 @@ from ...lti.freqresp import freqresp
 from ...lti.margins import loop_margins
 from ...lti.realize import balance_arrays, diagonal_balance
 from ...validation import check_positive
+from ..sweep import sweep
 from .config import CONFIG
 from .interpretation import INTERPRETATION_OPTIONS
 from .pipeline import (
@@ -517,7 +518,37 @@ def headline_figures(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpr
     }
 
 
-def interpretation_sweep(options: dict | None = None, *, pes_duration_s: float = 1.0) -> pd.DataFrame:
+def _interpretation_row(*, pes_duration_s: float, **interpretation) -> dict:
+    """One row of :func:`interpretation_sweep`: the headline numbers of one option combination."""
+    h = headline_figures(pes_duration_s=pes_duration_s, **interpretation)
+    row = {k: h[k] for k in INTERPRETATION_OPTIONS}
+    for nm in ("S", "T"):
+        b = h[f"{nm}_band_hz"]
+        row[f"{nm}_band_lo_hz"] = b[0] if b else 0.0
+        row[f"{nm}_band_hi_hz"] = b[1] if b else 0.0
+        row[f"{nm}_n_bands"] = len(h[f"{nm}_bands_hz"])
+    for k in (
+        "stable",
+        "T_worse_below_hz",
+        "T_max_degradation_db",
+        "pes_improvement_pct",
+        "pes_improvement_analytic_pct",
+        "baseline_bandwidth_hz",
+        "compensator_tau_hz",
+        "compensator_zeta",
+    ):
+        row[k] = h[k]
+    return row
+
+
+def interpretation_sweep(
+    options: dict | None = None,
+    *,
+    pes_duration_s: float = 1.0,
+    executor: str = "serial",
+    max_workers: int | None = None,
+    scheduler_address: str | None = None,
+) -> pd.DataFrame:
     """Headline numbers for every combination of interpretation options.
 
     Parameters
@@ -527,37 +558,38 @@ def interpretation_sweep(options: dict | None = None, *, pes_duration_s: float =
         :data:`INTERPRETATION_OPTIONS`).  Options not given keep their default.
     pes_duration_s : float
         Length of each random-disturbance simulation [s].
+    executor : {"serial", "process", "dask"}
+        Where the combinations run (:func:`dostudy.studies.sweep.sweep`).  Default
+        ``"serial"``: in this process, where the study's caches are shared between
+        combinations (cheapest for small sweeps); ``"process"`` or ``"dask"`` pay a fresh
+        interpreter and cold caches per worker and pay off for the full sweep.  The frame does
+        not depend on the executor.
+    max_workers : int, optional
+        Worker processes (``"process"`` and a local dask cluster).
+    scheduler_address : str, optional
+        A running dask scheduler (``executor="dask"``).
 
     Returns
     -------
     pandas.DataFrame
-        One row per combination; band columns as ``S_band_lo_hz``, ``S_band_hi_hz``,
-        ``T_band_lo_hz``, ``T_band_hi_hz`` (NaN-free: 0 when no band).
+        One row per combination, in :func:`itertools.product` order of ``options``; band
+        columns as ``S_band_lo_hz``, ``S_band_hi_hz``, ``T_band_lo_hz``, ``T_band_hi_hz``
+        (NaN-free: 0 when no band).
     """
     opts = dict(INTERPRETATION_OPTIONS if options is None else options)
     for k in opts:
         if k not in INTERPRETATION_OPTIONS:
             raise InvalidParameterError(f"unknown option {k!r}; known: {sorted(INTERPRETATION_OPTIONS)}")
     keys = list(opts)
-    rows = []
-    for combo in itertools.product(*(opts[k] for k in keys)):
-        h = headline_figures(pes_duration_s=pes_duration_s, **dict(zip(keys, combo, strict=True)))
-        row = {k: h[k] for k in INTERPRETATION_OPTIONS}
-        for nm in ("S", "T"):
-            b = h[f"{nm}_band_hz"]
-            row[f"{nm}_band_lo_hz"] = b[0] if b else 0.0
-            row[f"{nm}_band_hi_hz"] = b[1] if b else 0.0
-            row[f"{nm}_n_bands"] = len(h[f"{nm}_bands_hz"])
-        for k in (
-            "stable",
-            "T_worse_below_hz",
-            "T_max_degradation_db",
-            "pes_improvement_pct",
-            "pes_improvement_analytic_pct",
-            "baseline_bandwidth_hz",
-            "compensator_tau_hz",
-            "compensator_zeta",
-        ):
-            row[k] = h[k]
-        rows.append(row)
-    return pd.DataFrame(rows)
+    cases = [
+        {"pes_duration_s": pes_duration_s, **dict(zip(keys, combo, strict=True))}
+        for combo in itertools.product(*(opts[k] for k in keys))
+    ]
+    return sweep(
+        _interpretation_row,
+        cases,
+        executor=executor,
+        max_workers=max_workers,
+        scheduler_address=scheduler_address,
+        as_frame=True,
+    )

@@ -25,6 +25,7 @@ import pandas as pd
 from ...errors import InvalidParameterError
 from ...models.nss import nss_loop_gains, nss_plants
 from ...validation import check_finite, check_int, check_positive
+from ..sweep import sweep
 from .disturbances import DisturbanceParameters, Disturbances, generate_disturbances, read_data_toml
 from .evaluation import evaluate_pes
 from .loop import build_case_loop, simulate_pes
@@ -210,10 +211,49 @@ def _summary(table: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _picklable(sys) -> tuple:
+    """``(A, B, C, D, dt)`` arrays of a SISO model (python-control models do not pickle; worker
+    processes receive these and rebuild the same ``control.StateSpace``)."""
+    ss = control.ss(sys)
+    return (*(np.array(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D)), ss.dt)
+
+
+def _case_row(*, model: int, plant: tuple, loop_gain: float, sample_time: float, input_sample_time: float,
+              input_delay: float, slow_controller, fast_controller, output_disturbance: np.ndarray,
+              force: np.ndarray, discard_s: float, sectors: int, margins: bool) -> dict:
+    """One row of :attr:`CaseResults.table`: stability, margins and PES metrics of one case.
+
+    Top level (a worker process imports it by name); the arguments are those of
+    :func:`~.loop.build_case_loop` (the models as the arrays of :func:`_picklable`), the padded
+    disturbances of :func:`~.loop.simulate_pes` and the evaluation's ``discard_s`` [s] and ``sectors``.
+    """
+    plant, slow_controller, fast_controller = (control.ss(*m) for m in (plant, slow_controller,
+                                                                        fast_controller))
+    case = build_case_loop(plant, sample_time=sample_time, input_sample_time=input_sample_time,
+                           input_delay=input_delay, loop_gain=loop_gain, slow_controller=slow_controller,
+                           fast_controller=fast_controller)
+    row = {"model": model, "loop_gain": loop_gain, "stable": case.stable,
+           "spectral_radius": case.spectral_radius}
+    nan = math.nan
+    row.update(crossover_hz=nan, gain_margin_db=nan, gain_margin_hz=nan, phase_margin_deg=nan,
+               phase_margin_hz=nan, sensitivity_peak_db=nan, nrpe_3sigma=nan, rpe_pp=nan, tpe_pp=nan)
+    if case.stable:
+        if margins:
+            m = discrete_margins(case)
+            row.update(crossover_hz=m.crossover_hz, gain_margin_db=m.gain_margin_db,
+                       gain_margin_hz=m.gain_margin_hz, phase_margin_deg=m.phase_margin_deg,
+                       phase_margin_hz=m.phase_margin_hz, sensitivity_peak_db=m.sensitivity_peak_db)
+        metrics = evaluate_pes(simulate_pes(case, output_disturbance, force), sample_time,
+                               discard_s=discard_s, sectors=sectors)
+        row.update(nrpe_3sigma=metrics.nrpe_3sigma, rpe_pp=metrics.rpe_pp, tpe_pp=metrics.tpe_pp)
+    return row
+
+
 def evaluate_cases(version: int = 2, *, slow_controller=None, fast_controller=None, revolutions: int = 1000,
                    disturbances: Disturbances | None = None,
                    disturbance_parameters: DisturbanceParameters | None = None, seeds: dict | None = None,
-                   discard_s: float = 10e-3, margins: bool = True) -> CaseResults:
+                   discard_s: float = 10e-3, margins: bool = True, executor: str = "serial",
+                   max_workers: int | None = None, scheduler_address: str | None = None) -> CaseResults:
     """Evaluate a design on every perturbed plant and loop gain (``evperf.m``, ``robust_sw = 1``).
 
     Parameters
@@ -238,6 +278,17 @@ def evaluate_cases(version: int = 2, *, slow_controller=None, fast_controller=No
         Initial time discarded by the evaluation [s] (10 ms).
     margins : bool
         Compute the margins (the PES metrics alone are cheaper).
+    executor : {"serial", "process", "dask"}
+        Where the cases run, through :func:`dostudy.studies.sweep.sweep`; the table does not
+        depend on it.  Default ``"serial"``: one case takes about 0.2-0.3 s at 1000
+        revolutions, while each worker process starts a fresh interpreter (about 2 s of imports)
+        and receives the disturbance realization (about 5 MB per case at 1000 revolutions), so
+        ``"process"`` pays off only for the full 1000-revolution evaluation or several designs
+        on more cores than this machine's two.
+    max_workers : int, optional
+        Worker processes (``"process"`` and a local dask cluster).
+    scheduler_address : str, optional
+        A running dask scheduler (``executor="dask"``).
 
     Returns
     -------
@@ -258,26 +309,13 @@ def evaluate_cases(version: int = 2, *, slow_controller=None, fast_controller=No
     # Simulink runs to t = N Ts: one more PES sample, with every disturbance zero after its last sample
     d_out = np.append(disturbances.output_disturbance, 0.0)
     force = np.append(disturbances.force, np.zeros(round(ts / tu)))
-    rows = []
-    for g in nss_loop_gains(p):
-        for model, plant in enumerate(plants.P_pert, start=1):
-            case = build_case_loop(plant, sample_time=ts, input_sample_time=tu,
-                                   input_delay=plants.input_delay, loop_gain=g, slow_controller=ks,
-                                   fast_controller=kf)
-            row = {"model": model, "loop_gain": g, "stable": case.stable,
-                   "spectral_radius": case.spectral_radius}
-            nan = math.nan
-            row.update(crossover_hz=nan, gain_margin_db=nan, gain_margin_hz=nan, phase_margin_deg=nan,
-                       phase_margin_hz=nan, sensitivity_peak_db=nan, nrpe_3sigma=nan, rpe_pp=nan, tpe_pp=nan)
-            if case.stable:
-                if margins:
-                    m = discrete_margins(case)
-                    row.update(crossover_hz=m.crossover_hz, gain_margin_db=m.gain_margin_db,
-                               gain_margin_hz=m.gain_margin_hz, phase_margin_deg=m.phase_margin_deg,
-                               phase_margin_hz=m.phase_margin_hz, sensitivity_peak_db=m.sensitivity_peak_db)
-                metrics = evaluate_pes(simulate_pes(case, d_out, force), ts, discard_s=discard_s,
-                                       sectors=p.sectors)
-                row.update(nrpe_3sigma=metrics.nrpe_3sigma, rpe_pp=metrics.rpe_pp, tpe_pp=metrics.tpe_pp)
-            rows.append(row)
+    common = dict(sample_time=ts, input_sample_time=tu, input_delay=plants.input_delay,
+                  slow_controller=_picklable(ks), fast_controller=_picklable(kf), output_disturbance=d_out,
+                  force=force, discard_s=discard_s,
+                  sectors=p.sectors, margins=margins)
+    cases = [dict(model=model, plant=_picklable(plant), loop_gain=g, **common)
+             for g in nss_loop_gains(p) for model, plant in enumerate(plants.P_pert, start=1)]
+    rows = sweep(_case_row, cases, executor=executor, max_workers=max_workers,
+                 scheduler_address=scheduler_address, as_frame=False)
     table = pd.DataFrame(rows)
     return CaseResults(table, _summary(table), version, disturbances.n_samples // p.sectors)

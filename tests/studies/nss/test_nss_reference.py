@@ -11,6 +11,7 @@ import math
 
 import control
 import numpy as np
+import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
@@ -136,3 +137,14 @@ def test_v1_every_case_stable_and_nrpe_near_its_exact_value(plants_v1, controlle
     assert s.loc["worst", "rpe_pp"] == pytest.approx(t["rpe_pp"].max(), rel=1e-12)
     assert s.loc["worst", "phase_margin_deg"] == pytest.approx(t["phase_margin_deg"].min(), rel=1e-12)
     assert int(s.loc["mean", "n_stable"]) == 30
+
+
+def test_evaluate_cases_the_same_on_every_executor():
+    # a small sweep (v1, 30 cases, 5 revolutions) in worker processes: the same table, float for float
+    serial = evaluate_cases(1, revolutions=5)
+    process = evaluate_cases(1, revolutions=5, executor="process", max_workers=2)
+    pd.testing.assert_frame_equal(process.table, serial.table, check_exact=True)
+    pd.testing.assert_frame_equal(process.summary, serial.summary, check_exact=True)
+    assert serial.table["stable"].all() and serial.table["gain_margin_db"].notna().all()
+    with pytest.raises(InvalidParameterError, match="executor"):
+        evaluate_cases(1, revolutions=5, executor="threads")
