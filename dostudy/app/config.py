@@ -4,14 +4,20 @@ A design configuration is one TOML file with the sections below (the README sect
 own plant" is the user's reference; ``data/design_hdd_paper.toml`` and
 ``data/design_hdd_sampled.toml`` are commented examples)::
 
-    [plant]        the identified plant P_id (u -> y): modes, transfer function or state space
+    [plant]        the identified plant P_id (u -> y): modes, transfer function, state space, or
+                   form = "nss" (a plant of the NSS HDD benchmark, with its timing)
     [nominal]      the nominal model P_n: the same forms, or form = "first_mode"
     [weights]      W1 (on w - u_Q) and W2 (on u_Q): eq. (2) parameters or explicit num/den
-    [sampling]     optional: sample time [s], input delay [s], weight rule, design in z or in s
+    [sampling]     optional: sample time [s], input delay [s], fast input rate [s], weight rule,
+                   design in z or in s
     [design]       optional: inverse model, stable-Q policy, discrete synthesis route
     [compensator]  optional: the eq. (23) search, a fixed low-pass, or none
-    [outer]        the outer controller: rule = "observer" (eq. 28) or an explicit num/den
+    [outer]        the outer controller: rule = "observer" (eq. 28), an explicit num/den, or a
+                   multirate pair (rule = "multirate", or the benchmark's "nss_reference")
+    [evaluation]   optional (form = "nss"): the benchmark's PES evaluation at a few revolutions
     [output]       optional: directory, artefacts, frequency range, filter name
+
+The multirate parts are read by :mod:`dostudy.app.config_multirate`.
 
 The dataclasses below are made by :func:`load_config`, which checks every value when the file
 is read (build them through it); a bad one raises :class:`ConfigError` whose
@@ -34,6 +40,20 @@ import numpy as np
 from ..models.weights import WEIGHT_RULES, sp_weight
 from ..synthesis.design import INVERSE_MODEL_CHOICES, STABLE_Q_CHOICES
 from ..synthesis.hinfsyn import METHODS
+from .config_compensator import CompensatorConfig, compensator_section
+from .config_multirate import (
+    EVALUATION_KEYS,
+    MULTIRATE_OUTER_KEYS,
+    NSS_PLANT_KEYS,
+    TIME_RTOL,
+    BenchmarkPlant,
+    EvaluationConfig,
+    benchmark_nominal,
+    check_benchmark_timing,
+    evaluation,
+    multirate_outer,
+    nss_plant,
+)
 from .tables import ConfigError, Table
 
 __all__ = [
@@ -53,9 +73,10 @@ __all__ = [
 #: What ``[output].artefacts`` may list.
 ARTEFACTS = ("report", "recording", "export")
 LTI_FORMS = ("modes", "tf", "ss")
-COMPENSATOR_MODES = ("auto", "search", "fixed", "none")
-OUTER_RULES = ("observer", "explicit")
-SECTIONS = ("plant", "nominal", "weights", "sampling", "design", "compensator", "outer", "output")
+PLANT_FORMS = (*LTI_FORMS, "nss")
+OUTER_RULES = ("observer", "explicit", "multirate", "nss_reference")
+SECTIONS = ("plant", "nominal", "weights", "sampling", "design", "compensator", "outer", "evaluation",
+            "output")
 
 
 # ----------------------------------------------------------------------------- models
@@ -75,12 +96,15 @@ class LtiSpec:
         One line for the report.
     modes : tuple of (float, float, float)
         ``(frequency_hz, damping, gain * gain_scale)`` per mode (form ``"modes"`` only).
+    benchmark : BenchmarkPlant or None
+        Form ``"nss"`` (``[plant]`` only): the benchmark plant, its case and timing.
     """
 
     form: str
     model: object
     description: str
     modes: tuple = ()
+    benchmark: BenchmarkPlant | None = None
 
 
 def _modes_model(freqs, zetas, gains, scale) -> control.TransferFunction:
@@ -92,7 +116,10 @@ def _modes_model(freqs, zetas, gains, scale) -> control.TransferFunction:
 
 
 def _lti(t: Table) -> LtiSpec:
-    form = t.choice("form", LTI_FORMS)
+    form = t.choice("form", PLANT_FORMS if t.section == "plant" else LTI_FORMS)
+    if form == "nss":
+        model, text, bp = nss_plant(t)
+        return LtiSpec("nss", model, text, benchmark=bp)
     if form == "modes":
         t.only(("form", "frequency_hz", "damping", "gain", "gain_scale"), "form = 'modes'")
         f = t.numbers("frequency_hz")
@@ -134,8 +161,10 @@ def _lti(t: Table) -> LtiSpec:
 
 def _first_mode(t: Table, plant: LtiSpec) -> LtiSpec:
     t.only(("form",), "form = 'first_mode'")
+    if plant.form == "nss":
+        return LtiSpec("first_mode", *benchmark_nominal(plant.benchmark))
     if plant.form != "modes":
-        t.fail(f"{t.field('form')} = 'first_mode' needs [plant].form = 'modes', got {plant.form!r}")
+        t.fail(f"{t.field('form')} = 'first_mode' needs [plant].form = 'modes' or 'nss', got {plant.form!r}")
     f, z, g = plant.modes[0]
     w = 2 * math.pi * f
     return LtiSpec("first_mode", control.tf([g], [1.0, 2.0 * z * w, w * w]),
@@ -200,7 +229,7 @@ def _weights(t: Table) -> WeightsConfig:
     return WeightsConfig(W1, W2, f1, f2, (s1, s2))
 
 
-# ----------------------------------------------------------------------------- sampling, design, compensator
+# ----------------------------------------------------------------------------- sampling, design
 @dataclass(frozen=True)
 class SamplingConfig:
     """The optional ``[sampling]`` section.
@@ -211,6 +240,9 @@ class SamplingConfig:
         Sample time [s], ``> 0``.
     input_delay_s : float
         Input delay [s] of the ZOH models (``>= 0``; discrete design only).
+    input_sample_time_s : float or None
+        The fast rate ``Tu = Ts / M`` [s] (integer ``M >= 1``) at which the plant is sampled and a
+        fast controller runs; ``None``: ``Tu = Ts`` (single rate).
     weight_rule : str
         Discretization of the weights (:data:`~dostudy.models.weights.WEIGHT_RULES`).
     design : {"discrete", "continuous"}
@@ -223,10 +255,16 @@ class SamplingConfig:
     input_delay_s: float = 0.0
     weight_rule: str = "prewarped_tustin"
     design: str = "discrete"
+    input_sample_time_s: float | None = None
 
     @property
     def discrete(self) -> bool:
         return self.design == "discrete"
+
+    @property
+    def fast_sample_time_s(self) -> float:
+        """``Tu`` [s] (``Ts`` when no fast rate is given)."""
+        return self.sample_time_s if self.input_sample_time_s is None else self.input_sample_time_s
 
 
 @dataclass(frozen=True)
@@ -249,35 +287,6 @@ class DesignOptions:
     method: str | None = None
 
 
-@dataclass(frozen=True)
-class CompensatorConfig:
-    """The optional ``[compensator]`` section (eqs. 19-20, 23).
-
-    Attributes
-    ----------
-    mode : {"auto", "search", "fixed", "none"}
-        ``"auto"``: the eq. (23) search when the Table 3 row needs a compensator (a strictly
-        proper ``P_n`` in continuous time), none otherwise (in ``z`` a delay makes the DO causal).
-    alpha, tau_bounds_hz, zeta_bounds, n_tau, n_zeta, n_starts, local_maxfev, metric_loop
-        The search (:func:`~dostudy.do.metric.optimize_compensator`); ``tau_bounds_hz`` [Hz];
-        ``metric_loop`` ``"total"`` (the outer controller and the DO with the plant) or ``"do"``.
-    real_poles_hz, complex_poles
-        ``mode = "fixed"``: first-order poles [Hz] and ``(frequency [Hz], damping)`` pairs.
-    """
-
-    mode: str = "auto"
-    alpha: float = 0.5
-    tau_bounds_hz: tuple[float, float] = (1.0e3, 2.0e5)
-    zeta_bounds: tuple[float, float] = (0.05, 1.0)
-    n_tau: int = 12
-    n_zeta: int = 6
-    n_starts: int = 2
-    local_maxfev: int = 60
-    metric_loop: str = "total"
-    real_poles_hz: tuple[float, ...] = ()
-    complex_poles: tuple[tuple[float, float], ...] = ()
-
-
 def _sampling(t: Table) -> SamplingConfig:
     dt = t.number("sample_time_s", positive=True)
     delay = t.number("input_delay_s", 0.0, nonnegative=True)
@@ -286,7 +295,15 @@ def _sampling(t: Table) -> SamplingConfig:
     if design == "continuous" and delay != 0.0:
         t.fail(f"{t.field('input_delay_s')} = {delay:g} s needs design = 'discrete' (a continuous design "
                "has no input delay; the Tustin export is delay-free)")
-    return SamplingConfig(dt, delay, rule, design)
+    tu = t.number("input_sample_time_s", None, positive=True)
+    if tu is not None:
+        if design == "continuous":
+            t.fail(f"{t.field('input_sample_time_s')} (a fast input rate) needs design = 'discrete'")
+        ratio = dt / tu
+        if round(ratio) < 1 or not math.isclose(ratio, round(ratio), rel_tol=TIME_RTOL):
+            t.fail(f"{t.field('input_sample_time_s')} = {tu:g} s must divide sample_time_s = {dt:g} s an "
+                   f"integer number of times (Ts/Tu = {ratio:.6g})")
+    return SamplingConfig(dt, delay, rule, design, tu)
 
 
 def _design(t: Table) -> DesignOptions:
@@ -294,46 +311,6 @@ def _design(t: Table) -> DesignOptions:
         t.choice("inverse_model", INVERSE_MODEL_CHOICES, "exact"),
         t.choice("stable_q", STABLE_Q_CHOICES, "prefer"),
         t.choice("method", METHODS, None) if t.has("method") else None,
-    )
-
-
-def _compensator(t: Table) -> CompensatorConfig:
-    mode = t.choice("mode", COMPENSATOR_MODES, "auto")
-    search = ("alpha", "tau_bounds_hz", "zeta_bounds", "n_tau", "n_zeta", "n_starts", "local_maxfev",
-              "metric_loop")
-    if mode == "fixed":
-        t.only(("mode", "real_poles_hz", "complex_poles"), "mode = 'fixed'")
-        reals = t.numbers("real_poles_hz", [], nonempty=False)
-        for i, r in enumerate(reals):
-            if r <= 0:
-                t.fail(f"{t.field('real_poles_hz')}[{i}] must be > 0 Hz, got {r:g}")
-        raw = t.raw.get("complex_poles", [])
-        pairs = []
-        if not isinstance(raw, list):
-            t.fail(f"{t.field('complex_poles')} must be a list of [frequency_hz, damping] pairs, got {raw!r}")
-        for j, p in enumerate(raw):
-            ok = isinstance(p, list) and len(p) == 2 and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x > 0
-                for x in p)
-            if not ok:
-                t.fail(f"{t.field('complex_poles')}[{j}] must be [frequency_hz > 0, damping > 0], got {p!r}")
-            pairs.append((float(p[0]), float(p[1])))
-        if not reals and not pairs:
-            t.fail(f"[{t.section}] mode = 'fixed' needs real_poles_hz or complex_poles")
-        return CompensatorConfig(mode=mode, real_poles_hz=reals, complex_poles=tuple(pairs))
-    if mode == "none":
-        t.only(("mode",), "mode = 'none'")
-        return CompensatorConfig(mode=mode)
-    t.only(("mode", *search), f"mode = {mode!r}")
-    alpha = t.number("alpha", 0.5)
-    if not 0.0 <= alpha <= 1.0:
-        t.fail(f"{t.field('alpha')} must lie in [0, 1] (eq. 22), got {alpha:g}")
-    return CompensatorConfig(
-        mode=mode, alpha=alpha, tau_bounds_hz=t.pair("tau_bounds_hz", (1.0e3, 2.0e5)),
-        zeta_bounds=t.pair("zeta_bounds", (0.05, 1.0)), n_tau=t.integer("n_tau", 12),
-        n_zeta=t.integer("n_zeta", 6), n_starts=t.integer("n_starts", 2),
-        local_maxfev=t.integer("local_maxfev", 60),
-        metric_loop=t.choice("metric_loop", ("total", "do"), "total"),
     )
 
 
@@ -350,9 +327,15 @@ class OuterConfig:
     crossover_hz, regulator_zeta, estimator_ratio, estimator_zeta : float
         ``rule = "observer"``: target crossover of ``P_id C`` [Hz] and the pole-placement choices.
     controller : control.TransferFunction or None
-        ``rule = "explicit"``: ``C`` in ``s`` or (``domain = "z"``) in ``z`` at the design's sample time.
+        ``rule = "explicit"``: ``C`` in ``s`` or (``domain = "z"``) in ``z`` at the design's sample
+        time; ``rule = "multirate"`` / ``"nss_reference"``: the slow controller at ``Ts``.
     domain : {"s", "z"}
         Time base of the explicit controller.
+    fast_controller : control LTI or None
+        ``rule = "multirate"`` / ``"nss_reference"``: the fast controller at ``Tu``, in series after the
+        held slow output (``u = K_f(hold(K_s e))``, ``e = -y``).
+    file : str or None
+        ``rule = "nss_reference"``: the controller file given (``None``: the shipped one).
     """
 
     rule: str
@@ -362,10 +345,15 @@ class OuterConfig:
     estimator_zeta: float = 0.7
     controller: object = None
     domain: str = "s"
+    fast_controller: object = None
+    file: str | None = None
 
 
 def _outer(t: Table, sampling: SamplingConfig | None) -> OuterConfig:
     rule = t.choice("rule", OUTER_RULES)
+    if rule in ("multirate", "nss_reference"):
+        slow, fast, file = multirate_outer(t, rule, sampling)
+        return OuterConfig(rule, controller=slow, domain="z", fast_controller=fast, file=file)
     if rule == "observer":
         t.only(("rule", "crossover_hz", "regulator_zeta", "estimator_ratio", "estimator_zeta"),
                "rule = 'observer'")
@@ -461,6 +449,8 @@ class DesignConfig:
     compensator : CompensatorConfig
     outer : OuterConfig
     output : OutputConfig
+    evaluation : EvaluationConfig or None
+        ``[evaluation]`` (``[plant] form = "nss"`` only).
     """
 
     path: Path
@@ -472,26 +462,36 @@ class DesignConfig:
     compensator: CompensatorConfig
     outer: OuterConfig
     output: OutputConfig
+    evaluation: EvaluationConfig | None = None
 
     @property
     def discrete(self) -> bool:
         """The design runs in ``z`` (``[sampling]`` given with ``design = "discrete"``)."""
         return self.sampling is not None and self.sampling.discrete
 
+    @property
+    def multirate(self) -> bool:
+        """The loop is lifted (:mod:`dostudy.app.multirate`): a benchmark plant, a fast controller or a
+        fast input rate."""
+        return self.discrete and (self.plant.benchmark is not None or self.outer.fast_controller is not None
+                                  or self.sampling.input_sample_time_s is not None)
+
 
 _ALLOWED = {
-    "plant": ("form", "frequency_hz", "damping", "gain", "gain_scale", "num", "den", "A", "B", "C", "D"),
+    "plant": ("form", "frequency_hz", "damping", "gain", "gain_scale", "num", "den", "A", "B", "C", "D",
+              *NSS_PLANT_KEYS[1:]),
     "weights": tuple(f"{w}_{p}" for w in ("w1", "w2")
                      for p in ("cutoff_hz", "dc_db", "hf_db", "order", "num", "den")),
-    "sampling": ("sample_time_s", "input_delay_s", "weight_rule", "design"),
+    "sampling": ("sample_time_s", "input_delay_s", "weight_rule", "design", "input_sample_time_s"),
     "design": ("inverse_model", "stable_q", "method"),
     "compensator": ("mode", "alpha", "tau_bounds_hz", "zeta_bounds", "n_tau", "n_zeta", "n_starts",
                     "local_maxfev", "metric_loop", "real_poles_hz", "complex_poles"),
     "outer": ("rule", "crossover_hz", "regulator_zeta", "estimator_ratio", "estimator_zeta", "num", "den",
-              "domain", "sample_time_s"),
+              "domain", "sample_time_s", *MULTIRATE_OUTER_KEYS),
+    "evaluation": EVALUATION_KEYS,
     "output": ("directory", "artefacts", "name", "f_min_hz", "f_max_hz", "n_points"),
 }
-_ALLOWED["nominal"] = _ALLOWED["plant"]
+_ALLOWED["nominal"] = _ALLOWED["plant"][:11]
 
 
 def load_config(path) -> DesignConfig:
@@ -540,7 +540,7 @@ def load_config(path) -> DesignConfig:
     weights = _weights(table("weights"))
     sampling = _sampling(table("sampling")) if "sampling" in raw else None
     design = _design(table("design"))
-    comp = _compensator(table("compensator"))
+    comp = compensator_section(table("compensator"))
     if comp.mode == "search" and sampling is not None and sampling.discrete:
         raise ConfigError("[compensator].mode = 'search' is not supported for a discrete design yet (the "
                           "eq. (23) search runs in s); use 'auto', 'fixed' or 'none' "
@@ -548,6 +548,10 @@ def load_config(path) -> DesignConfig:
     if design.method is not None and not (sampling is not None and sampling.discrete):
         raise ConfigError(f"[design].method = {design.method!r} applies to a discrete design only (add "
                           f"[sampling] with design = 'discrete') ({file})")
+    bp = plant.benchmark
+    if bp is not None:
+        check_benchmark_timing(table("sampling"), bp, sampling)
     outer = _outer(table("outer"), sampling)
     output = _output(table("output"))
-    return DesignConfig(p, plant, nominal, weights, sampling, design, comp, outer, output)
+    ev = evaluation(table("evaluation"), bp) if "evaluation" in raw else None
+    return DesignConfig(p, plant, nominal, weights, sampling, design, comp, outer, output, ev)

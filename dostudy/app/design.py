@@ -21,7 +21,14 @@ The stages follow :mod:`dostudy.studies.hdd.pipeline` and call the library for e
    and maps the frequencies by ``w T = 2 atan(v)``); the pole verdict and the margin engine's own
    stability verdict must agree;
 8. *export model*: the discrete ``C_DO`` (or a Tustin image of a continuous one at the
-   ``[sampling]`` rate).
+   ``[sampling]`` rate);
+9. *evaluation* (``[evaluation]``, NSS benchmark plants only): the benchmark's PES metrics of every
+   case without and with the DO (:func:`~dostudy.studies.nss.evaluate_cases`).
+
+A multirate configuration (an NSS benchmark plant, a fast controller or a fast input rate; see
+:mod:`dostudy.app.multirate`) designs the DO on the lifted Ts-rate plant, and its total-loop check
+is the whole lifted loop (:func:`~dostudy.studies.nss.build_case_loop`): eigenvalues of every
+state, margins of ``L = K_s G`` at ``Ts`` by the discrete margin engine.
 
 A stage that raises stops the pipeline with :class:`DesignFailure` (which stage and why); failed
 checks are collected in :attr:`DesignResult.failures` so that the report still shows them.
@@ -49,8 +56,10 @@ from ..lti.sampling import zoh_with_delay
 from ..models.classify import ModelType, classify
 from ..servo.loop import servo_loop
 from ..servo.outer import OuterLoop, outer_loop
+from ..studies.nss.margins import DiscreteMargins
 from ..synthesis.design import QDesign, Theorem1Check, design_q, theorem1_check
 from .config import DesignConfig
+from .multirate import benchmark_margins, evaluate_benchmark, lifted_loop, lifted_models
 
 __all__ = ["DesignFailure", "LoopCheck", "DesignResult", "Stages", "run_pipeline"]
 
@@ -82,6 +91,10 @@ class LoopCheck:
         ``r1``, ``r2``, gain and phase margins of the open loop (in ``z``: of its bilinear image).
     crossover_hz, gm_hz : float
         Gain crossover and gain-margin frequency [Hz] on the real frequency axis.
+    discrete : DiscreteMargins or None
+        Multirate loops: the benchmark's margins of ``L = K_s G`` at ``Ts`` (upper gain margin,
+        sensitivity peak; :func:`~dostudy.studies.nss.discrete_margins`), ``None`` otherwise or
+        for an unstable loop.
     """
 
     label: str
@@ -91,6 +104,7 @@ class LoopCheck:
     metrics: NyquistMetrics
     crossover_hz: float
     gm_hz: float
+    discrete: DiscreteMargins | None = None
 
     @property
     def agrees(self) -> bool:
@@ -140,6 +154,9 @@ class DesignResult:
         Stage name and wall time [s].
     failures : tuple of str
         Failed checks (empty on success).
+    evaluation : dict or None
+        ``[evaluation]``: ``"no DO"``, ``"with DO"`` -> ``{"results": CaseResults, "nominal": row}``
+        (:func:`~dostudy.app.multirate.evaluate_benchmark`).
     """
 
     config: DesignConfig
@@ -165,6 +182,7 @@ class DesignResult:
     export_note: str
     timings: tuple = field(default=())
     failures: tuple = field(default=())
+    evaluation: dict | None = None
 
 
 class Stages:
@@ -237,6 +255,14 @@ def _loop_check(label: str, P, C_tot, dt: float, do=None, C=None) -> LoopCheck:
     return LoopCheck(label, bool(stable), float(measure), int(poles.size), met, f_c, f_gm)
 
 
+def _lifted_check(label: str, cfg: DesignConfig, K_s, dt: float) -> LoopCheck:
+    """The total-loop check of a multirate design: the whole lifted loop with ``K_s`` at ``Ts``."""
+    bl = benchmark_margins(lifted_loop(cfg, K_s))
+    met, f_c, f_gm = _margins(bl.open_loop, dt)
+    return LoopCheck(label, bl.case.stable, bl.case.spectral_radius, bl.case.closed_loop.n, met, f_c, f_gm,
+                     bl.margins)
+
+
 def _outer(cfg: DesignConfig, P_id, P_n, dt: float):
     o = cfg.outer
     if o.rule == "observer":
@@ -292,6 +318,8 @@ def run_pipeline(cfg: DesignConfig, progress: Callable[[str], None] | None = Non
     P_id, P_n = cfg.plant.model, cfg.nominal.model
 
     def models():
+        if cfg.multirate:
+            return lifted_models(cfg)
         if dt > 0:
             return zoh_with_delay(P_id, dt, delay), zoh_with_delay(P_n, dt, delay)
         return P_id, P_n
@@ -305,6 +333,9 @@ def run_pipeline(cfg: DesignConfig, progress: Callable[[str], None] | None = Non
         if dt > 0:
             opts.update(dt=dt, delay=delay, weight_rule=s.weight_rule, method=cfg.design.method,
                         weight_frequencies_hz=(cfg.weights.w1_hz, cfg.weights.w2_hz))
+        if cfg.multirate:  # the lifted models are discrete, their delay is in them
+            opts.update(delay=0.0)
+            return design_q(P_id_l, P_n_l, cfg.weights.W1, cfg.weights.W2, **opts)
         return design_q(P_id, P_n, cfg.weights.W1, cfg.weights.W2, **opts)
 
     q = stage("Q design", q_design)
@@ -350,6 +381,9 @@ def run_pipeline(cfg: DesignConfig, progress: Callable[[str], None] | None = Non
     def checks():
         th = theorem1_check(q.fictitious_plant, q.Q)
         C_tot = control.parallel(control.ss(C), do.C_DO)
+        if cfg.multirate:
+            return th, {"no_do": _lifted_check("no DO", cfg, C, dt),
+                        "with_do": _lifted_check("with DO", cfg, C_tot, dt)}
         loops = {"no_do": _loop_check("no DO", P_id_l, C, dt, C=C),
                  "with_do": _loop_check("with DO", P_id_l, C_tot, dt, do=do, C=C)}
         return th, loops
@@ -375,6 +409,11 @@ def run_pipeline(cfg: DesignConfig, progress: Callable[[str], None] | None = Non
     else:
         enote = "skipped: a continuous design without [sampling] has no sample time to export C_DO at"
 
+    evaluation = None
+    if cfg.evaluation is not None:
+        evaluation = stage("evaluation", lambda: evaluate_benchmark(
+            cfg, {"no DO": C, "with DO": control.parallel(control.ss(C), do.C_DO)}))
+
     failures = []
     if not th.stable:
         failures.append("Theorem 1: the recomputed loop of P and Q is unstable")
@@ -390,5 +429,5 @@ def run_pipeline(cfg: DesignConfig, progress: Callable[[str], None] | None = Non
         config=cfg, P_id=P_id, P_n=P_n, P_id_loop=P_id_l, P_n_loop=P_n_l, dt=dt, nominal_type=types[0],
         nominal_type_z=types[1], q=q, theorem1=th, outer=ol, C=C, compensator=optimum, compensator_tf=comp_tf,
         compensator_note=note, do=do, loops=loops, freq_hz=f, responses=resp, export_model=export,
-        export_note=enote, timings=tuple(stage.timings), failures=tuple(failures),
+        export_note=enote, timings=tuple(stage.timings), failures=tuple(failures), evaluation=evaluation,
     )

@@ -61,7 +61,10 @@ def summary(res: DesignResult) -> dict:
     loops = {
         k: {"stable": lc.stable, "pole_measure": _num(lc.pole_measure), "n_poles": lc.n_poles,
             "r1": _num(lc.metrics.r1), "gm_db": _num(lc.metrics.gm_db), "pm_deg": _num(lc.metrics.pm),
-            "crossover_hz": _num(lc.crossover_hz), "gm_hz": _num(lc.gm_hz), "agrees": lc.agrees}
+            "crossover_hz": _num(lc.crossover_hz), "gm_hz": _num(lc.gm_hz), "agrees": lc.agrees,
+            **({} if lc.discrete is None else {
+                "upper_gm_db": _num(lc.discrete.gain_margin_db),
+                "sensitivity_peak_db": _num(lc.discrete.sensitivity_peak_db)})}
         for k, lc in res.loops.items()
     }
     return {
@@ -75,7 +78,29 @@ def summary(res: DesignResult) -> dict:
                      "design_q_verdict": bool(q.theorem1.stable)},
         "do_order": int(res.do.order), "loops": loops, "failures": list(res.failures),
         "timings_s": {name: t for name, t in res.timings},
+        "evaluation": _evaluation_summary(res),
     }
+
+
+def _evaluation_summary(res: DesignResult) -> dict | None:
+    """``label -> {"revolutions", "nominal", "n_cases", "n_stable", "worst_nrpe_3sigma", "worst_rpe_pp"}``.
+
+    ``nominal`` is the configured case (``None`` when its loop gain is not one of the benchmark's).
+    """
+    if res.evaluation is None:
+        return None
+    out = {}
+    for label, ev in res.evaluation.items():
+        r, nom = ev["results"], ev["nominal"]
+        worst = r.summary.loc["worst"]
+        if nom is not None:
+            nom = {"model": int(nom["model"]), "loop_gain": float(nom["loop_gain"]),
+                   "stable": bool(nom["stable"]), "nrpe_3sigma": _num(nom["nrpe_3sigma"]),
+                   "rpe_pp": _num(nom["rpe_pp"])}
+        out[label] = {"revolutions": int(r.revolutions), "nominal": nom, "n_cases": int(len(r.table)),
+                      "n_stable": int(r.table["stable"].sum()),
+                      "worst_nrpe_3sigma": _num(worst["nrpe_3sigma"]), "worst_rpe_pp": _num(worst["rpe_pp"])}
+    return out
 
 
 def report_blocks(res: DesignResult, figures: dict[str, Path], export_lines: list[str]) -> list[tuple]:
@@ -91,6 +116,14 @@ def report_blocks(res: DesignResult, figures: dict[str, Path], export_lines: lis
         b.append(("p", f"Discrete-time design at dt = {res.dt:g} s ({1 / res.dt:.6g} Hz), input delay "
                        f"{s.input_delay_s:g} s ({s.input_delay_s / res.dt:.3g} samples), weights by "
                        f"{s.weight_rule}."))
+        if cfg.multirate:
+            tu = s.fast_sample_time_s
+            b.append(("p", f"Multirate loop: the slow controller K_s = C (+ C_DO) at Ts = {res.dt:g} s, held "
+                           f"over M = {round(res.dt / tu)} fast steps of Tu = {tu:g} s, the fast controller "
+                           f"K_f at Tu ({'given' if cfg.outer.fast_controller is not None else 'none: 1'}), "
+                           f"the plant sampled at Tu (ZOH with the {s.input_delay_s:g} s delay). The DO is "
+                           "designed on the lifted Ts-rate plant u_s -> y that K_s sees (K_f, loop gain "
+                           "and plant over M steps); P_n is sampled the same way without K_f."))
     else:
         b.append(("p", "Continuous-time design."))
     b.append(("h", 2, "Plant"))
@@ -124,13 +157,24 @@ def report_blocks(res: DesignResult, figures: dict[str, Path], export_lines: lis
         items.append(f"outer controller: eq. (28), crossover of P_id C {res.outer.crossover_hz:.5g} Hz "
                      f"(target {o.crossover_hz:g} Hz), regulator poles at {res.outer.regulator_wn_hz:.5g} Hz"
                      + ("; Tustin-discretized, prewarped at the crossover" if disc else ""))
+    elif o.fast_controller is not None:
+        src = o.file or "data/nss_reference_controller.toml"
+        what = (f"the NSS benchmark's reference design (PID at Ts, notches at Tu), from {src}"
+                if o.rule == "nss_reference" else "multirate, slow num/den at Ts and fast num/den at Tu")
+        items.append(f"outer controller: {what}")
     else:
         items.append(f"outer controller: explicit, given in {o.domain}"
                      + ("; Tustin-discretized" if disc and o.domain == "s" else ""))
     b.append(("ul", items))
     b.append(("h", 2, "Total loop"))
-    b.append(("p", "Loop broken at the plant input, L = P_id (C + C_DO) (negative feedback); poles of the "
-                   "interconnection of every state" + (" in z (rebuilt loop)" if disc else "") + "."))
+    if cfg.multirate:
+        b.append(("p", "The whole lifted loop at Ts (dostudy.studies.nss.build_case_loop): poles are the "
+                       "eigenvalues of every state (plant, delay, K_f, K_s, DO); margins of L = K_s G at "
+                       "Ts, broken at the slow controller's output (G: the lifted u_s -> y; discrete "
+                       "margin engine on the unit circle)."))
+    else:
+        b.append(("p", "Loop broken at the plant input, L = P_id (C + C_DO) (negative feedback); poles of "
+                       "the interconnection of every state" + (" in z (rebuilt loop)" if disc else "") + "."))
     rows = []
     for lc in res.loops.values():
         m = lc.metrics
@@ -141,6 +185,14 @@ def report_blocks(res: DesignResult, figures: dict[str, Path], export_lines: lis
                      f"{_fmt(m.pm)}", _fmt(lc.crossover_hz), "yes" if lc.agrees else "NO"])
     b.append(("table", ["loop", "closed loop", "poles", "n", "r1", "GM", "PM [deg]", "crossover [Hz]",
                         "Nyquist agrees"], rows))
+    disc_rows = [[lc.label, f"{_fmt(lc.discrete.gain_margin_db)} dB at {_fmt(lc.discrete.gain_margin_hz)} Hz",
+                  f"{_fmt(lc.discrete.sensitivity_peak_db)} dB at {_fmt(lc.discrete.sensitivity_peak_hz)} Hz"]
+                 for lc in res.loops.values() if lc.discrete is not None]
+    if disc_rows:
+        b.append(("table", ["loop", "upper gain margin", "sensitivity peak (H-infinity norm of S)"],
+                  disc_rows))
+    if res.evaluation is not None:
+        b += _evaluation_blocks(res)
     b.append(("h", 2, "Figures"))
     for caption, path in figures.items():
         b.append(("img", caption, path))
@@ -149,6 +201,31 @@ def report_blocks(res: DesignResult, figures: dict[str, Path], export_lines: lis
     b.append(("h", 2, "Run"))
     b.append(("table", ["stage", "time [s]"], [[n, f"{t:.2f}"] for n, t in res.timings]))
     return b
+
+
+def _evaluation_blocks(res: DesignResult) -> list[tuple]:
+    """The benchmark's PES evaluation without and with the DO (``[evaluation]``)."""
+    ev = _evaluation_summary(res)
+    bp = res.config.plant.benchmark
+
+    def val(x):
+        return _fmt(math.nan if x is None else x)
+
+    rows = []
+    for label, e in ev.items():
+        nom = e["nominal"]
+        case = (["not among the cases", "", ""] if nom is None else
+                ["stable" if nom["stable"] else "UNSTABLE", val(nom["nrpe_3sigma"]), val(nom["rpe_pp"])])
+        rows.append([label, *case, f"{e['n_stable']} / {e['n_cases']}", val(e["worst_nrpe_3sigma"]),
+                     val(e["worst_rpe_pp"])])
+    revs = next(iter(ev.values()))["revolutions"]
+    return [("h", 2, "NSS benchmark evaluation"),
+            ("p", f"dostudy.studies.nss.evaluate_cases at {revs} revolutions (the benchmark: 1000), every "
+                  f"case of version {bp.version}; the case designed is model {bp.model} at loop gain "
+                  f"{bp.loop_gain:g}. NRPE 3 sigma and RPEpp in % of the track pitch; worst over the stable "
+                  "cases."),
+            ("table", ["K_s", "case", "NRPE 3σ [%TP]", "RPEpp [%TP]", "stable cases", "worst NRPE 3σ",
+                       "worst RPEpp"], rows)]
 
 
 def render_markdown(blocks, base: Path) -> str:

@@ -122,6 +122,96 @@ BAD = [
 ]
 
 
+#: A small valid configuration on the NSS benchmark (the example data/design_nss_v2.toml, abridged).
+NSS_BASE = """
+[plant]
+form = "nss"
+version = 2
+model = 1
+
+[nominal]
+form = "first_mode"
+
+[weights]
+w1_cutoff_hz = 200.0
+w1_dc_db = -40.0
+w1_hf_db = 0.0
+w2_cutoff_hz = 5000.0
+w2_dc_db = 0.0
+w2_hf_db = -40.0
+
+[sampling]
+sample_time_s = 3.787878787878788e-5
+input_sample_time_s = 1.893939393939394e-5
+input_delay_s = 1.0e-5
+
+[design]
+inverse_model = "allpass"
+
+[outer]
+rule = "nss_reference"
+
+[evaluation]
+revolutions = 3
+"""
+
+MULTIRATE = ('rule = "multirate"\nslow_num = [0.1, -0.09]\nslow_den = [1.0, -1.0]\nfast_num = [1.0]\n'
+             "fast_den = [1.0]")
+TU_HALF = "input_sample_time_s = 1.894e-5\n"
+
+BAD += [
+    ("nss: unknown version", edit(NSS_BASE, "version = 2", "version = 3"), "[plant].version must be 1 or 2"),
+    ("nss: model out of range", edit(NSS_BASE, "model = 1", "model = 19"), "[plant].model must be 1 .. 18"),
+    ("nss: model zero", edit(NSS_BASE, "model = 1", "model = 0"), "[plant].model must be >= 1"),
+    ("nss: negative loop gain", edit(NSS_BASE, "model = 1", "model = 1\nloop_gain = -1.0"),
+     "[plant].loop_gain must be > 0"),
+    ("nss: key of another form", edit(NSS_BASE, "model = 1", "model = 1\ngain_scale = 2.0"),
+     "[plant] key(s) 'gain_scale' are not used with form = 'nss'"),
+    ("nss: not a nominal form", edit(NSS_BASE, 'form = "first_mode"', 'form = "nss"'),
+     "[nominal].form must be one of 'modes', 'tf', 'ss'"),
+    ("nss: without sampling", drop_section(NSS_BASE, "sampling"),
+     "[plant].form = 'nss' is a sampled benchmark"),
+    ("nss: wrong input delay", edit(NSS_BASE, "input_delay_s = 1.0e-5", "input_delay_s = 2.0e-5"),
+     "[sampling].input_delay_s = 2e-05 s differs from the NSS benchmark's Td = 1e-05 s"),
+    ("nss: wrong fast rate", edit(NSS_BASE, "input_sample_time_s = 1.893939393939394e-5",
+                                  "input_sample_time_s = 1.2626262626262626e-5"),  # Ts/3
+     "[sampling].input_sample_time_s = 1.262626263e-05 s differs from the NSS benchmark's Tu"),
+    ("nss: single rate", edit(NSS_BASE, "input_sample_time_s = 1.893939393939394e-5\n", ""),
+     "[sampling].input_sample_time_s = 3.787878788e-05 s differs from the NSS benchmark's Tu"),
+    ("fast rate not dividing the sample time", BASE + SAMPLING + "input_sample_time_s = 1.5e-5\n",
+     "[sampling].input_sample_time_s = 1.5e-05 s must divide sample_time_s"),
+    ("fast rate on a continuous design", BASE + SAMPLING.replace("input_delay_s = 10.0e-6\n", "")
+     + 'design = "continuous"\ninput_sample_time_s = 1.894e-5\n',
+     "[sampling].input_sample_time_s (a fast input rate) needs design = 'discrete'"),
+    ("multirate without sampling", edit(BASE, 'rule = "observer"\ncrossover_hz = 960.0', MULTIRATE),
+     "[outer].rule = 'multirate' (a multirate controller in z) needs a discrete design"),
+    ("multirate: missing fast controller",
+     edit(BASE, 'rule = "observer"\ncrossover_hz = 960.0', MULTIRATE.split("\nfast_num")[0]) + SAMPLING
+     + TU_HALF, "[outer].fast_num is required"),
+    ("multirate: improper slow controller",
+     edit(BASE, 'rule = "observer"\ncrossover_hz = 960.0', MULTIRATE.replace("slow_den = [1.0, -1.0]",
+                                                                              "slow_den = [1.0]")) + SAMPLING
+     + TU_HALF, "[outer].slow_num has a higher degree than slow_den"),
+    ("nss_reference: key of another rule", edit(NSS_BASE, 'rule = "nss_reference"',
+                                                'rule = "nss_reference"\nslow_num = [1.0]'),
+     "[outer] key(s) 'slow_num' are not used with rule = 'nss_reference'"),
+    ("nss_reference: missing file", edit(NSS_BASE, 'rule = "nss_reference"',
+                                         'rule = "nss_reference"\nfile = "no_such_controller.toml"'),
+     "[outer].file: "),
+    ("nss_reference: notches at another rate",
+     edit(BASE, 'rule = "observer"\ncrossover_hz = 960.0', 'rule = "nss_reference"') + SAMPLING
+     + "input_sample_time_s = 1.2626666666666667e-05\n",
+     "[outer].rule = 'nss_reference' runs its notches at Ts/2"),
+    ("evaluation without the benchmark", BASE + "\n[evaluation]\nrevolutions = 3\n",
+     "[evaluation] runs the NSS benchmark's PES evaluation: it needs [plant].form = 'nss'"),
+    ("evaluation: zero revolutions", edit(NSS_BASE, "revolutions = 3", "revolutions = 0"),
+     "[evaluation].revolutions must be >= 1"),
+    ("evaluation: unknown executor",
+     edit(NSS_BASE, "revolutions = 3", 'revolutions = 3\nexecutor = "threads"'),
+     "[evaluation].executor must be one of 'process', 'serial', 'dask'"),
+]
+
+
 @pytest.mark.parametrize(("case", "text", "expected"), BAD, ids=[c for c, _, _ in BAD])
 def test_bad_config_exits_2_and_names_the_field(tmp_path, case, text, expected):
     path = tmp_path / "bad.toml"
