@@ -280,11 +280,12 @@ def evaluate_cases(version: int = 2, *, slow_controller=None, fast_controller=No
         Compute the margins (the PES metrics alone are cheaper).
     executor : {"serial", "process", "dask"}
         Where the cases run, through :func:`dostudy.studies.sweep.sweep`; the table does not
-        depend on it.  Default ``"serial"``: one case takes about 0.2-0.3 s at 1000
-        revolutions, while each worker process starts a fresh interpreter (about 2 s of imports)
-        and receives the disturbance realization (about 5 MB per case at 1000 revolutions), so
-        ``"process"`` pays off only for the full 1000-revolution evaluation or several designs
-        on more cores than this machine's two.
+        depend on it.  Default ``"serial"``: one case takes 0.2-0.4 s at 1000 revolutions,
+        while each worker process starts a fresh interpreter (2-5 s of imports) and receives the
+        disturbance realization (5.3 MB per case at 1000 revolutions).  On the project's shared
+        2-core machine ``"process"`` (2 workers) was slower than ``"serial"`` even for the full
+        v2 evaluation (19-34 s against 10-24 s); it pays off with more cores, or ``"dask"`` on a
+        cluster.
     max_workers : int, optional
         Worker processes (``"process"`` and a local dask cluster).
     scheduler_address : str, optional
