@@ -7,7 +7,8 @@ another route: the DO's plant is the lifted path of :func:`dostudy.studies.nss.b
 :func:`dostudy.do.do_controller`, the total loop from ``build_case_loop`` with ``PID + C_DO``,
 its margins from :func:`dostudy.studies.nss.discrete_margins` and the PES metrics from
 :func:`dostudy.studies.nss.evaluate_cases`.  The explicit ``rule = "multirate"`` form with the
-reference coefficients is checked to be the same controller as ``rule = "nss_reference"``.
+reference coefficients is checked to be the same controller as ``rule = "nss_reference"``, and a
+fast input rate without a fast controller to give the single-rate design (lifting is exact).
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ from numpy.testing import assert_allclose
 from scipy import signal
 
 from dostudy.app.config import load_config
+from dostudy.app.design import run_pipeline
+from dostudy.app.multirate import lifted_plant
 from dostudy.do import do_controller
 from dostudy.do.discrete import z_response
 from dostudy.io.export import read_json
@@ -32,7 +35,7 @@ from dostudy.models.weights import sp_weight
 from dostudy.studies.nss import build_case_loop, discrete_margins, evaluate_cases
 from dostudy.studies.nss.reference import load_reference_design, reference_notch_chain, reference_pid
 from dostudy.synthesis import design_q
-from tests.cli.helpers import DATA, reported_gamma, reported_theorem1, run_cli
+from tests.cli.helpers import DATA, SAMPLED, reported_gamma, reported_theorem1, run_cli
 
 NSS = DATA / "design_nss_v2.toml"
 REVOLUTIONS = 20  # [evaluation].revolutions of the example
@@ -155,3 +158,38 @@ def test_the_explicit_multirate_form_is_the_reference_controller(tmp_path):
     assert b.controller.dt == ts and math.isclose(b.fast_controller.dt, ts / 2, rel_tol=1e-12)
     assert_allclose(b.controller(z_s), a.controller(z_s), rtol=1e-12)
     assert_allclose(b.fast_controller(z_f), a.fast_controller(z_f), rtol=1e-9)
+
+
+def test_the_lifted_nominal_model_is_the_zoh_at_ts():
+    # held over M fast steps without a fast controller, the ZOH at Tu with the delay is the ZOH at Ts
+    pl = nss_plants(2)
+    p = pl.params
+    lifted = lifted_plant(pl.P_n, sample_time=p.sample_time, input_sample_time=p.input_sample_time,
+                          input_delay=pl.input_delay)
+    zoh = zoh_with_delay(pl.P_n, p.sample_time, pl.input_delay)
+    z = np.exp(1j * np.linspace(1e-3, 3.14, 300))
+    assert lifted.dt == p.sample_time
+    assert_allclose(lifted(z), zoh(z), rtol=1e-9)
+    # with the notch chain it is another plant (the check can fail)
+    notches = reference_notch_chain(p.input_sample_time)
+    notched = lifted_plant(pl.P_n, sample_time=p.sample_time, input_sample_time=p.input_sample_time,
+                           input_delay=pl.input_delay, fast_controller=notches)
+    assert np.max(np.abs(notched(z) / zoh(z) - 1.0)) > 0.1
+
+
+def test_a_fast_rate_without_fast_controller_is_the_single_rate_design(tmp_path):
+    # the sampled paper example (26.4 kHz, 10 us) with the plant sampled at Ts/2: lifted, the same loop
+    text = SAMPLED.read_text(encoding="utf-8")
+    line = "sample_time_s = 37.88e-6          # 26.4 kHz\n"
+    assert line in text
+    path = tmp_path / "fast.toml"
+    path.write_text(text.replace(line, line + "input_sample_time_s = 18.94e-6\n"), encoding="utf-8")
+    single, lifted = load_config(SAMPLED), load_config(path)
+    assert not single.multirate and lifted.multirate
+    a, b = run_pipeline(single), run_pipeline(lifted)
+    assert a.failures == b.failures == ()
+    assert_allclose(b.q.gamma, a.q.gamma, rtol=1e-6)
+    for key in ("no_do", "with_do"):
+        assert b.loops[key].discrete is not None and a.loops[key].discrete is None
+        assert_allclose(b.loops[key].pole_measure, a.loops[key].pole_measure, rtol=1e-8)
+        assert_allclose(b.loops[key].metrics.pm, a.loops[key].metrics.pm, rtol=1e-6)
