@@ -2,9 +2,12 @@
 
 The top layer of the package (above :mod:`dostudy.io`, the only layer allowed to import it):
 
-* :mod:`.config` -- the documented, frozen, validated TOML configuration (:class:`ConfigError`);
+* :mod:`.config` -- the documented, frozen, validated TOML configuration (:class:`ConfigError`),
+  with its helpers :mod:`.tables`, :mod:`.config_compensator` and :mod:`.config_multirate` (the
+  NSS benchmark plant, multirate outer controllers, ``[evaluation]``);
 * :mod:`.design` -- the pipeline: the HDD study's stages (:mod:`dostudy.studies.hdd.pipeline`) for
-  any plant, continuous or discrete, and the independent checks;
+  any plant, continuous or discrete, and the independent checks; :mod:`.multirate` -- the lifted
+  loop of a multirate design (the DO's Ts-rate plant, the total-loop check, the evaluation);
 * :mod:`.report` -- the artefacts: report (Markdown + HTML), recording and filter export, all
   through :mod:`dostudy.io`;
 * :mod:`.run` -- one run with the command's exit codes; ``dostudy/__main__.py`` only parses the
