@@ -1,0 +1,131 @@
+"""Every number the NSS disturbance-observer designs choose, in one frozen :class:`NSSDOConfig`.
+
+The benchmark fixes the plants, the timing, the disturbances and the reference PID + notch
+controller (facts sheet ``nss-hdd-benchmark.md``); the paper (Kim & Suh 2020) fixes the shape of
+the weights (eq. 2, Table 2).  Everything the DO designs on top of the reference controller
+choose lives here, with its unit and why.  Frequencies in [Hz].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...errors import InvalidParameterError
+from ...validation import check_finite, check_int, check_positive
+
+__all__ = ["NSSDOConfig", "NSS_DO_CONFIG"]
+
+
+@dataclass(frozen=True)
+class NSSDOConfig:
+    """The NSS DO designs' choices (frozen; every field validated).
+
+    Attributes
+    ----------
+    w1_M_db, w1_A_db, w1_order : float, float, int
+        Shape of ``W1`` (eq. 2): Table 2's 0 dB / -40 dB, second order (disturbance rejection on
+        ``w - u_Q``: 40 dB below ``w1_bandwidth_hz``).
+    w1_bandwidth_hz : float
+        ``omega_B*`` of ``W1`` [Hz].  Table 2 puts it at 1 kHz for an outer crossover of 960 Hz;
+        on the NSS loop (reference crossover 0.95-1.3 kHz) 1 kHz drives the nominal total crossover
+        to 1.9 kHz and the gain margin to 1.1 dB, 400 Hz destabilizes nothing but raises the exact
+        NRPE 3 sigma mean on v2 from 8.35 to 12.05 %TP; 50/100/200 Hz give 8.42/8.51/8.78 %TP (all
+        54 cases stable).  No scanned bandwidth improves the reference's NRPE; 200 Hz is kept as
+        the design at which the DO visibly acts (force contribution -18 %) at a stated cost, the
+        HDD shape with its bandwidth scaled by 1/5 (below the reference crossover, away from the
+        750-1230 Hz flutter band).
+    w2_M_db, w2_A_db, w2_bandwidth_hz, w2_order : float, float, float, int
+        ``W2`` of Table 2 unchanged (0 dB below, +40 dB above 7 kHz; robustness on ``u_Q``): 7 kHz
+        lies below the PES Nyquist frequency 13.2 kHz and above the 3-7 kHz resonances.
+    inverse_model : str
+        ``"allpass"``: ``design_q``'s ``"realized"`` fails on the NSS plant (sb10dd: the X-Riccati
+        equation has no stabilizing solution for every gamma up to 1e8, also with a sensor-noise
+        input; the LMI route times out at 120 s), so Theorem 1 covers the loop without the DO's
+        one-sample causality delay and the realized loop is checked separately
+        (:func:`~.designs.realized_do_loop_poles`, the small-gain certificate on the realized loop).
+    synthesis_method : str
+        ``"riccati"``: the certified sb10dd route (0.6 s per design); the LMI route is not needed.
+    nominal_with_notch : bool
+        ``False``: the DO's nominal model is ``P_n`` (90 Hz mode) behind the ZOH at ``Ts`` with
+        ``Td``, *without* the notch chain (the notch chain's lightly damped zeros would become
+        poles of the inverse, i.e. of ``C_DO``; see :func:`~.designs.nominal_choice_effect`).
+    conventional_family, conventional_order : str, int
+        The conventional low-pass Q: binomial (all poles at ``-omega_q``), order 2, mapped to
+        ``z`` by Tustin prewarped at ``omega_q`` (DC gain 1 and ``|Q|`` at the bandwidth kept,
+        ``Q(-1) = 0``), realized by the same ``do_controller`` as the proposed DO.
+    conventional_bandwidth_bracket_hz : (float, float)
+        Search range of the equal-``r1`` bandwidth [Hz].
+    r1_rtol : float
+        Relative tolerance of the equal-``r1`` match [-].
+    cover_margin : float
+        The uncertainty weight must exceed ``cover_margin * max_k |Delta_k|`` on the fit grid
+        [-] (1.1: 0.83 dB).
+    cover_fit_points, cover_check_points : int
+        Linear unit-circle grid points of the fit and of the (denser) cover check, both plus
+        49 points across every lightly damped pole of the perturbed plants.
+    robust_w1_bandwidth_hz : float
+        ``omega_B*`` of ``W1`` in the robust design [Hz] (the proposed value: the robust DO differs
+        only in ``W2``).
+    robust_w1_scale : float
+        Factor on ``W1`` of the robust design [-] (< 1 lowers gamma below 1 when needed; 1 here).
+    weight_order : int
+        Order of the uncertainty weight (eq. 2 form, monotone from ``A`` to ``M``).
+    weight_high_factor : float
+        ``|W_Delta(-1)| = weight_high_factor * cover_margin * max |Delta|`` [-]: an eq.-(2)
+        weight reaches its high-frequency value only at the Nyquist frequency, so the envelope's
+        peak (10.3 kHz, the aliased 16.4 kHz mode) needs head-room; 2 (+6 dB).
+    """
+
+    w1_M_db: float = 0.0
+    w1_A_db: float = -40.0
+    w1_bandwidth_hz: float = 200.0
+    w1_order: int = 2
+    w2_M_db: float = -40.0
+    w2_A_db: float = 0.0
+    w2_bandwidth_hz: float = 7000.0
+    w2_order: int = 2
+    inverse_model: str = "allpass"
+    synthesis_method: str = "riccati"
+    nominal_with_notch: bool = False
+    conventional_family: str = "binomial"
+    conventional_order: int = 2
+    conventional_bandwidth_bracket_hz: tuple[float, float] = (5.0, 3000.0)
+    r1_rtol: float = 1e-6
+    cover_margin: float = 1.1
+    cover_fit_points: int = 4000
+    cover_check_points: int = 40000
+    robust_w1_bandwidth_hz: float = 200.0
+    robust_w1_scale: float = 1.0
+    weight_order: int = 2
+    weight_high_factor: float = 2.0
+
+    def __post_init__(self) -> None:
+        for nm in ("w1_M_db", "w1_A_db", "w2_M_db", "w2_A_db"):
+            check_finite(nm, getattr(self, nm))
+        for nm in ("w1_bandwidth_hz", "w2_bandwidth_hz", "r1_rtol", "robust_w1_bandwidth_hz",
+                   "robust_w1_scale"):
+            check_positive(nm, getattr(self, nm))
+        for nm in ("w1_order", "w2_order", "conventional_order", "cover_fit_points", "cover_check_points",
+                   "weight_order"):
+            if check_int(nm, getattr(self, nm)) < 1:
+                raise InvalidParameterError(f"{nm} must be an integer >= 1, got {getattr(self, nm)!r}")
+        if self.inverse_model not in ("exact", "allpass", "realized"):
+            raise InvalidParameterError(f"inverse_model must be 'exact', 'allpass' or 'realized', "
+                                        f"got {self.inverse_model!r}")
+        if self.conventional_family not in ("binomial", "butterworth"):
+            raise InvalidParameterError(
+                f"conventional_family must be 'binomial' or 'butterworth', got {self.conventional_family!r}")
+        lo, hi = (check_positive(f"conventional_bandwidth_bracket_hz[{i}]", v)
+                  for i, v in enumerate(self.conventional_bandwidth_bracket_hz))
+        if not lo < hi:
+            raise InvalidParameterError(
+                f"conventional_bandwidth_bracket_hz must satisfy lo < hi, got {(lo, hi)!r}")
+        if check_positive("weight_high_factor", self.weight_high_factor) <= 1.0:
+            raise InvalidParameterError(f"weight_high_factor must be > 1, got {self.weight_high_factor!r}")
+        if check_positive("cover_margin", self.cover_margin) < 1.0:
+            raise InvalidParameterError(f"cover_margin must be >= 1 (a cover), got {self.cover_margin!r}")
+        if self.cover_check_points <= self.cover_fit_points:
+            raise InvalidParameterError("cover_check_points must exceed cover_fit_points (a denser check)")
+
+
+NSS_DO_CONFIG = NSSDOConfig()
