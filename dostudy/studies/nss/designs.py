@@ -27,6 +27,14 @@ Designs (frequencies in [Hz], every choice in :data:`~.config.NSS_DO_CONFIG`)
 * ``conventional`` -- a binomial low-pass Q in ``z`` realized by the same ``do_controller``,
   its bandwidth set so that the total loop's ``r1`` on ``P_f`` equals the proposed DO's;
 * ``robust`` -- :mod:`.robust`: ``W2`` fitted over the measured uncertainty of every case.
+
+The H-infinity problem of eq. (12) is the mixed-sensitivity problem of the DO loop ``C_DO G``
+(``E = S``, ``U = T`` of that loop), so ``P_n`` enters only the realization: ``proposed`` and
+``proposed_pf`` have the same gamma and loop, and differ in ``C_DO``'s order.  The answer to
+"does the paper's DO improve the reference" is computed by :func:`design_comparison`
+(``answer``); on v2 with 1000 revolutions it is no (every case stable, NRPE 3 sigma +4.9 % and
+RPEpp +2.4 % on average, better on 12 of 54 cases each; the force contribution -18 %, the
+sensor-noise one +18 %; the worst gain margin 2.1 -> 0.7 dB).
 """
 
 from __future__ import annotations
