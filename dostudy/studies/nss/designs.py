@@ -589,5 +589,7 @@ def _answer(summary: pd.DataFrame) -> dict:
         "pm_min_deg": (float(r.pm_min_deg), float(p.pm_min_deg)),
         "s_peak_max_db": (float(r.s_peak_max_db), float(p.s_peak_max_db)),
         "rejects": rejected, "amplifies": amplified,
-        "improves_reference": bool(p.nrpe_mean < r.nrpe_mean and p.rpe_pp_mean < r.rpe_pp_mean),
+        # means over stable cases only compare when every case is stable
+        "improves_reference": bool(p.n_stable == p.n_cases and p.nrpe_mean < r.nrpe_mean
+                                   and p.rpe_pp_mean < r.rpe_pp_mean),
     }

@@ -20,6 +20,7 @@ from dostudy.studies.nss.designs import (
     design_set,
     disturbance_breakdown,
     do_plant,
+    nominal_choice_effect,
     realized_do_loop_poles,
     recheck_q,
     response,
@@ -210,3 +211,13 @@ def test_config_and_version_errors_name_the_field():
         NSSDOConfig(cover_check_points=10)
     with pytest.raises(InvalidParameterError, match="version"):
         design_set(3)
+
+
+def test_nominal_with_or_without_notch_changes_only_the_realization():
+    """Eq. (12) is the mixed-sensitivity problem of the DO loop C_DO G: P_n only parametrizes it."""
+    eff = nominal_choice_effect(2)
+    a, b = eff["without_notch"], eff["with_notch"]
+    assert (a["nominal_order"], b["nominal_order"]) == (3, 11)
+    assert b["cdo_order"] > a["cdo_order"]
+    assert_allclose(a["gamma"], b["gamma"], rtol=1e-6)
+    assert_allclose(a["r1"], b["r1"], rtol=1e-5)
