@@ -67,7 +67,11 @@ class NSSDOConfig:
         ``omega_B*`` of ``W1`` in the robust design [Hz] (the proposed value: the robust DO differs
         only in ``W2``).
     robust_w1_scale : float
-        Factor on ``W1`` of the robust design [-] (< 1 lowers gamma below 1 when needed; 1 here).
+        Starting factor on ``W1`` of the robust design [-] (1: the proposed ``W1``).
+    robust_max_halvings : int
+        The robust design halves the ``W1`` factor until the small-gain certificate holds, at most
+        this many times (v2 is certified at factor 1; v1, whose envelope peaks at 94 near 8 kHz,
+        needs 0.5: ``||W_Delta T|| = 1.12`` at 1, 0.72 at 0.5).
     weight_order : int
         Order of the uncertainty weight (eq. 2 form, monotone from ``A`` to ``M``).
     weight_high_factor : float
@@ -96,6 +100,7 @@ class NSSDOConfig:
     cover_check_points: int = 40000
     robust_w1_bandwidth_hz: float = 200.0
     robust_w1_scale: float = 1.0
+    robust_max_halvings: int = 4
     weight_order: int = 2
     weight_high_factor: float = 2.0
 
@@ -105,6 +110,8 @@ class NSSDOConfig:
         for nm in ("w1_bandwidth_hz", "w2_bandwidth_hz", "r1_rtol", "robust_w1_bandwidth_hz",
                    "robust_w1_scale"):
             check_positive(nm, getattr(self, nm))
+        if check_int("robust_max_halvings", self.robust_max_halvings) < 0:
+            raise InvalidParameterError(f"robust_max_halvings must be >= 0, got {self.robust_max_halvings!r}")
         for nm in ("w1_order", "w2_order", "conventional_order", "cover_fit_points", "cover_check_points",
                    "weight_order"):
             if check_int(nm, getattr(self, nm)) < 1:

@@ -270,6 +270,10 @@ def small_gain_certificate(design: NSSDesign, weight) -> SmallGainCertificate:
 def robust_design(version: int = 2, config: NSSDOConfig = NSS_DO_CONFIG) -> tuple[NSSDesign, dict]:
     """The robust DO: ``W2 = W_Delta`` fitted on ``version``'s cases, ``W1`` of the config.
 
+    ``W1`` is scaled by ``robust_w1_scale`` and halved until :func:`small_gain_certificate` holds
+    (at most ``robust_max_halvings`` times; the last design is returned uncertified otherwise,
+    ``info["certified"] = False``).
+
     Returns
     -------
     (NSSDesign, dict)
@@ -285,10 +289,18 @@ def robust_design(version: int = 2, config: NSSDOConfig = NSS_DO_CONFIG) -> tupl
     cover = cover_check(fit["weight"], check_unc)
     from .designs import design_weights
 
-    W1, _ = design_weights(config, w1_bandwidth_hz=config.robust_w1_bandwidth_hz)
-    W1 = control.tf(W1.num, W1.den) * config.robust_w1_scale if config.robust_w1_scale != 1.0 else W1
-    d = proposed_design(version, config=config, W1=W1, W2=fit["weight"], name="robust")
-    cert = small_gain_certificate(d, fit["weight"])
+    W1_base, _ = design_weights(config, w1_bandwidth_hz=config.robust_w1_bandwidth_hz)
+    scale = config.robust_w1_scale
+    for _ in range(config.robust_max_halvings + 1):
+        W1 = W1_base * scale if scale != 1.0 else W1_base
+        d = proposed_design(version, config=config, W1=W1, W2=fit["weight"], name="robust")
+        cert = small_gain_certificate(d, fit["weight"])
+        if cert.certified:
+            break
+        scale *= 0.5
+    else:
+        scale *= 2.0  # the last design tried
+    d.info["w1_scale"] = scale
     d.info.update(weight_low=fit["low"], weight_high=fit["high"], weight_bandwidth_hz=fit["bandwidth_hz"],
                   cover_min_ratio=cover.min_ratio, cover_at_hz=cover.at_hz, cover_points=cover.points,
                   small_gain_realized=cert.realized_norm, small_gain_q_loop=cert.q_loop_norm,

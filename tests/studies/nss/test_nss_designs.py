@@ -221,3 +221,11 @@ def test_nominal_with_or_without_notch_changes_only_the_realization():
     assert b["cdo_order"] > a["cdo_order"]
     assert_allclose(a["gamma"], b["gamma"], rtol=1e-6)
     assert_allclose(a["r1"], b["r1"], rtol=1e-5)
+
+
+def test_robust_v1_is_certified_after_lowering_w1(set_v1):
+    d, W = set_v1["robust"], set_v1["robust_data"]["fit"]["weight"]
+    cert = small_gain_certificate(d, W)
+    assert cert.certified and cert.realized_norm < 1.0
+    assert d.info["certified"] and 0 < d.info["w1_scale"] <= 1.0
+    assert set_v1["robust_data"]["cover"].covered
