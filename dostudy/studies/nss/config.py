@@ -70,7 +70,7 @@ class NSSDOConfig:
         Starting factor on ``W1`` of the robust design [-] (1: the proposed ``W1``).
     robust_max_halvings : int
         The robust design halves the ``W1`` factor until the small-gain certificate holds, at most
-        this many times (v2 is certified at factor 1; v1, whose envelope peaks at 94 near 8 kHz,
+        this many times (v2 is certified at factor 1; v1, whose uncertainty envelope peaks at 47,
         needs 0.5: ``||W_Delta T|| = 1.12`` at 1, 0.72 at 0.5).
     weight_order : int
         Order of the uncertainty weight (eq. 2 form, monotone from ``A`` to ``M``).
