@@ -21,8 +21,13 @@ Layers, each importing only the layers above it in this list (enforced by
     servo/               outer loop (eq. 28), the servo interconnection, the stability limit
     simulation           exact sampled simulation of the loops
     studies/hdd/         the paper's study: one frozen StudyConfig ([Hz]), interpretations,
-                         pipeline, analyses, claims
-    io/                  figures (matplotlib) and recordings (rerun): imported by nothing
+                         pipeline, analyses, claims, the sampled servo (sampled.py)
+    studies/nss/         the public NSS HDD benchmark: disturbances, the lifted multirate
+                         loop, its evaluation, the reference design, DO designs, robust DO
+    studies/sweep.py     one sweep helper over a standard executor (processes, dask)
+    io/                  figures (matplotlib), recordings (rerun), the filter export
+    app/, __main__       the design command ``python -m dostudy design CONFIG.toml``: the
+                         only layer besides io that imports io; imported by nothing
 
 Where a new thing goes: a new DO variant is a constructor in ``do/`` returning
 :class:`~dostudy.do.observer.DisturbanceObserver`; a new classical margin goes in

@@ -42,10 +42,12 @@ from .realize import (
     ss_relative_degree,
 )
 from .sampling import (
+    ClosedLoopSampledResponse,
     SampleDelay,
     SampledResponse,
     delay_in_samples,
     hold_exponentials,
+    zoh_closed_loop_response,
     zoh_sampled_response,
     zoh_with_delay,
 )
@@ -88,8 +90,10 @@ __all__ = [
     "ss_relative_degree",
     "SampleDelay",
     "SampledResponse",
+    "ClosedLoopSampledResponse",
     "delay_in_samples",
     "hold_exponentials",
     "zoh_sampled_response",
+    "zoh_closed_loop_response",
     "zoh_with_delay",
 ]
