@@ -12,6 +12,7 @@ parts:
       - file: notebooks/05_hdd_application
       - file: notebooks/06_complete_solutions
       - file: notebooks/07_sampled_servo
+      - file: notebooks/08_nss_benchmark
       - file: claims
   - caption: Appendix
     chapters:
