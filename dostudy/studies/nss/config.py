@@ -38,11 +38,14 @@ class NSSDOConfig:
         ``W2`` of Table 2 unchanged (0 dB below, +40 dB above 7 kHz; robustness on ``u_Q``): 7 kHz
         lies below the PES Nyquist frequency 13.2 kHz and above the 3-7 kHz resonances.
     inverse_model : str
-        ``"allpass"``: ``design_q``'s ``"realized"`` fails on the NSS plant (sb10dd: the X-Riccati
-        equation has no stabilizing solution for every gamma up to 1e8, also with a sensor-noise
-        input; the LMI route times out at 120 s), so Theorem 1 covers the loop without the DO's
-        one-sample causality delay and the realized loop is checked separately
-        (:func:`~.designs.realized_do_loop_poles`, the small-gain certificate on the realized loop).
+        ``"allpass"`` (default, the designs of the comparison): Theorem 1 covers the DO loop
+        without its one-sample causality delay, and the realized loop is checked separately
+        (:func:`~.designs.realized_do_loop_poles`, the small-gain certificate on the realized
+        loop).  ``"realized"`` puts that delay in the fictitious plant, so that Theorem 1 covers
+        the realized loop itself; notebook 08 runs it as one more row (gamma 1.620 against
+        1.555, a little worse on the benchmark's metrics).  An earlier version of that option
+        left a pole-zero pair at ``z = 0`` in the plant and failed here (sb10dd found no
+        stabilizing solution); the delay is now appended after the all-pass plant.
     synthesis_method : str
         ``"riccati"``: the certified sb10dd route (0.6 s per design); the LMI route is not needed.
     nominal_with_notch : bool
