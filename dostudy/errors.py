@@ -13,6 +13,7 @@ __all__ = [
     "ModelError",
     "NotSISOError",
     "ImproperModelError",
+    "UnstableInverseError",
     "ImaginaryAxisError",
     "UnitCircleError",
     "TimeBaseError",
@@ -53,6 +54,11 @@ class NotSISOError(ModelError):
 
 class ImproperModelError(ModelError):
     """A transfer function is improper (relative degree < 0) and cannot be realized."""
+
+
+class UnstableInverseError(ModelError):
+    """The exact inverse ``P_n^-1`` of a non-minimum-phase model is unstable: a DO built on it is not
+    internally stable (use the all-pass based inverse, ``inverse_model="allpass"``)."""
 
 
 class ImaginaryAxisError(ModelError):

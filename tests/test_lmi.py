@@ -41,7 +41,7 @@ def hdd_result(hdd_plant):
 def _hdd_plant_with_w1_cutoff(wb_hz: float) -> GeneralizedPlant:
     """Eq. (12) for the HDD plant with the Table 2 weights, W1's cutoff moved to ``wb_hz``."""
     from dostudy.models import hdd_models, load_weight_specs, sp_weight
-    from dostudy.synthesis.plant import fictitious_plant
+    from dostudy.synthesis.fictitious import fictitious_plant
 
     m = hdd_models()
     s1, s2 = load_weight_specs()

@@ -39,8 +39,16 @@ __all__ = [
     "osborne_balance",
     "ss_relative_degree",
     "minimal_if_exact",
+    "minimal_realization",
+    "balanced_minimal",
+    "HSV_RTOL",
     "check_grid",
 ]
+
+#: Hankel singular values at or below this fraction of the largest are the exactly cancelling or
+#: uncontrollable/unobservable modes that :func:`balanced_minimal` removes (rounding leaves them
+#: near 1e-16 of the largest; a genuine mode of the study's filters is above 1e-9).
+HSV_RTOL = 1e-11
 
 #: The named realization forms of :func:`realize`.
 REALIZATION_FORMS = ("cascade", "companion")
@@ -395,19 +403,100 @@ def check_grid(*systems) -> np.ndarray:
     return np.logspace(math.log10(lo), math.log10(hi), 400)
 
 
-def minimal_if_exact(sys: control.StateSpace, rtol: float) -> control.StateSpace:
-    if sys.nstates == 0:
-        return sys
-    try:
-        red = control.minreal(sys, tol=None, verbose=False)
-    except Exception:  # noqa: BLE001 - slycot/numerical failure: keep the full realization
-        return sys
-    if red.nstates == sys.nstates:
-        return sys
-    w = check_grid(sys)
+def _psd_factor(M: np.ndarray) -> np.ndarray:
+    """``L`` with ``L L^T = M`` for a symmetric positive semidefinite ``M`` (negative rounding clipped)."""
+    w, V = np.linalg.eigh(0.5 * (M + M.T))
+    return V * np.sqrt(np.clip(w, 0.0, None))
+
+
+def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL):
+    """Square-root balanced realization of a stable model without its modes of negligible Hankel value.
+
+    Returns ``(A_r, B_r, C_r, hsv)``: the balanced realization of the states whose Hankel singular
+    values exceed ``hsv_rtol`` times the largest, and all the Hankel singular values. The balanced
+    form is unique up to the signs of its states (for distinct values), so two realizations of one
+    model give the same reduced model to rounding: what makes the export and the margins of a
+    filter the same on every machine. ``None`` if the model is not stable (no Gramians).
+    """
+    A, B, C = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C))
+    ev = np.linalg.eigvals(A)
+    if (np.max(np.abs(ev)) >= 1.0) if discrete else (np.max(ev.real) >= 0.0):
+        return None
+    if discrete:
+        Wc = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
+        Wo = scipy.linalg.solve_discrete_lyapunov(A.T, C.T @ C)
+    else:
+        Wc = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+        Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -C.T @ C)
+    Lc, Lo = _psd_factor(Wc), _psd_factor(Wo)
+    U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
+    if not hsv.size or hsv[0] <= 0.0:
+        return None
+    r = int(np.sum(hsv > hsv_rtol * hsv[0]))
+    inv_sqrt = 1.0 / np.sqrt(hsv[:r])
+    T = (Lc @ Vt[:r].T) * inv_sqrt
+    Ti = (U[:, :r].T @ Lo.T) * inv_sqrt[:, None]
+    return Ti @ A @ T, Ti @ B, C @ T, hsv
+
+
+def _response_error(full: control.StateSpace, red: control.StateSpace) -> float:
+    """Largest relative error of ``red`` against ``full``: on ``check_grid`` in s, up to Nyquist in z."""
     from .freqresp import freqresp  # freqresp balances with this module: import here
 
-    h_full = freqresp(sys, w)
-    h_red = freqresp(red, w)
-    err = np.max(np.abs(h_full - h_red) / np.maximum(np.abs(h_full), 1e-300))
-    return red if err <= rtol else sys
+    dt = full.dt
+    if dt not in (0, None) and dt is not True:
+        nyq = math.pi / float(dt)
+        angles = np.abs(np.angle(np.linalg.eigvals(np.asarray(full.A, dtype=float)))) / float(dt)
+        w = np.unique(np.concatenate([np.geomspace(1e-6 * nyq, nyq, 800), angles[angles > 0]]))
+        z = np.exp(1j * w * float(dt))
+
+        def resp(m):
+            A_, B_, C_, D_ = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (m.A, m.B, m.C, m.D))
+            if not A_.size:
+                return np.full(z.shape, D_[0, 0], dtype=complex)
+            n = A_.shape[0]
+            return np.array([(C_ @ np.linalg.solve(zz * np.eye(n) - A_, B_))[0, 0] + D_[0, 0] for zz in z])
+
+        h_full, h_red = resp(full), resp(red)
+    else:
+        w = check_grid(full)
+        h_full, h_red = freqresp(full, w), freqresp(red, w)
+    return float(np.max(np.abs(h_full - h_red) / np.maximum(np.abs(h_full), 1e-300)))
+
+
+def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float = HSV_RTOL
+                        ) -> control.StateSpace:
+    """A minimal realization of ``sys`` (continuous or discrete) when it reproduces ``sys`` to ``rtol``.
+
+    A stable model gets the balanced realization without its negligible Hankel modes
+    (:func:`balanced_minimal`): exactly cancelling pole-zero pairs go, and the result does not
+    depend on the realization ``sys`` came in. An unstable one goes through ``control.minreal``
+    (slycot). Either way the reduced model is accepted only if its frequency response (in s on
+    :func:`check_grid`, in z on the unit circle up to Nyquist) agrees with ``sys``'s to ``rtol``
+    relative; otherwise ``sys`` is returned unchanged. The sample time is kept.
+    """
+    if not isinstance(sys, control.StateSpace):
+        raise ModelError(f"minimal_realization needs a control.StateSpace, got {type(sys).__name__}")
+    if sys.nstates == 0:
+        return sys
+    dt = sys.dt
+    discrete = dt not in (0, None)
+    D = np.atleast_2d(np.asarray(sys.D, dtype=float))
+    bal = balanced_minimal(sys.A, sys.B, sys.C, discrete=discrete, hsv_rtol=hsv_rtol)
+    if bal is not None:
+        Ar, Br, Cr, _ = bal
+        red = control.ss(Ar, Br, Cr, D, dt) if Ar.size else control.ss([], [], [], D, dt)
+    else:
+        try:
+            red = control.minreal(sys, tol=None, verbose=False)
+        except Exception:  # noqa: BLE001 - slycot/numerical failure: keep the full realization
+            return sys
+        red = control.ss(red.A, red.B, red.C, red.D, dt)
+    if red.nstates == sys.nstates and bal is None:
+        return sys
+    return red if _response_error(sys, red) <= rtol else sys
+
+
+def minimal_if_exact(sys: control.StateSpace, rtol: float) -> control.StateSpace:
+    """:func:`minimal_realization` (kept for its callers)."""
+    return minimal_realization(sys, rtol)

@@ -1,6 +1,7 @@
 """H-infinity synthesis of the Q filter of Kim & Suh (2020): plant (eq. 12), LMI and Riccati, design.
 
-* :mod:`.plant` -- the fictitious plant ``P_id P_n^-1`` (eq. 3) and the partitioned plant of
+* :mod:`.fictitious` -- the fictitious plant ``P_id P_n^-1`` (eq. 3) and its recorded cancellations;
+* :mod:`.plant` -- the partitioned plant of
   eq. (12) (:class:`GeneralizedPlant`, with its own :meth:`~GeneralizedPlant.lft`);
 * :mod:`.loop_shift` -- ``K (I - D22 K)^-1`` and ``Q/(1 - Q)`` (one home);
 * :mod:`.lmi` -- the verified LMI route (the paper's, eq. 13), continuous (:func:`hinfsyn_lmi`) and
@@ -17,16 +18,18 @@ Imports :mod:`dostudy.lti` and :mod:`dostudy.models`.
 import importlib
 
 from .design import QDesign, Theorem1Check, closed_loop_maps, design_q, theorem1_check
+from .fictitious import factor_fictitious_plant, fictitious_plant
 from .hinfsyn import SynthesisResult, hinfsyn
 from .lmi import HinfSynResult, hinfsyn_lmi, hinfsyn_lmi_discrete
 from .loop_shift import WELLPOSED_TOL, shift_controller, shifted_q, unshift_controller
-from .plant import GeneralizedPlant, check_detectable, check_stabilizable, fictitious_plant, generalized_plant
+from .plant import GeneralizedPlant, check_detectable, check_stabilizable, generalized_plant
 
 __all__ = [
     "GeneralizedPlant",
     "check_detectable",
     "check_stabilizable",
     "fictitious_plant",
+    "factor_fictitious_plant",
     "generalized_plant",
     "HinfSynResult",
     "hinfsyn_lmi",

@@ -24,9 +24,10 @@ from ..lti.sampling import zoh_with_delay
 from ..models.classify import classify, mirrored_model
 from ..models.weights import WEIGHT_RULES, discretize_weight
 from ..validation import check_finite, check_positive
+from .fictitious import CANCEL_RTOL, factor_fictitious_plant, refuse_unstable_inverse
 from .hinfsyn import METHODS, SynthesisResult, hinfsyn
 from .lmi import HinfSynResult, hinfsyn_lmi, make_options
-from .plant import CANCEL_RTOL, GeneralizedPlant, fictitious_plant, generalized_plant
+from .plant import GeneralizedPlant, generalized_plant
 
 __all__ = ["Theorem1Check", "QDesign", "design_q", "closed_loop_maps", "theorem1_check"]
 
@@ -105,7 +106,11 @@ class QDesign:
     weights : tuple
         ``(W1, W2)`` on the time base of ``Q`` (discrete time; ``()`` in continuous time).
     inverse_model : str
-        ``"exact"`` or ``"allpass"`` (see :func:`design_q`).
+        ``"exact"``, ``"allpass"`` or ``"realized"`` (see :func:`design_q`).
+    cancellations : tuple of Cancellation
+        Every near pole-zero pair of ``P_id P_n^-1`` and whether it was cancelled
+        (:func:`~dostudy.synthesis.fictitious.factor_fictitious_plant`): a stable pair within
+        ``cancel_rtol``, an unstable one only when it is one shared root.
     stable_q_fallback : bool
         ``stable_q="prefer"`` found no stable Q on the synthesis ladder and the unconstrained
         design was returned (read from ``synthesis.diagnostics``).
@@ -125,6 +130,7 @@ class QDesign:
     weight_rule: str | None = None
     weights: tuple = ()
     inverse_model: str = "exact"
+    cancellations: tuple = ()
 
     @property
     def stable_q_fallback(self) -> bool:
@@ -250,6 +256,7 @@ def design_q(
     weight_rule: str = "prewarped_tustin",
     weight_frequencies_hz=None,
     method: str | None = None,
+    allow_unstable_inverse: bool = False,
     **synthesis_options,
 ) -> QDesign:
     """Design the all-stabilizing Q filter of Kim & Suh (2020) for ``P = P_id P_n^-1``.
@@ -271,7 +278,7 @@ def design_q(
         continuous weight is discretized by ``weight_rule``; a discrete one must have the plant's
         ``dt``.
     cancel_rtol : float
-        Pole-zero cancellation tolerance of :func:`~dostudy.synthesis.plant.fictitious_plant`.
+        Pole-zero cancellation tolerance of :func:`~dostudy.synthesis.fictitious.fictitious_plant`.
     stable_q : {"prefer", "require", "ignore"}
         Whether Q itself must be stable (not only stabilizing). A Q-filter is implemented as
         a filter; near gamma_opt the singular HDD problem (D21 = 0) gives Q(inf) close to 1 and
@@ -293,10 +300,10 @@ def design_q(
         compensator of eq. 20). Identical for a minimum-phase ``P_n``. In discrete time the
         mirror is about the unit circle (:func:`~dostudy.models.classify.mirrored_model` of
         ``P_n,d``). A fractional ``delay`` makes ``P_n,d`` non-minimum phase (the paper's HDD at
-        26.4 kHz and half a sample: a zero at ``z = -5.80``): with ``"exact"`` the fictitious plant
-        is then unstable, the certified ``Q`` still stabilizes it (Theorem 1) but is itself unstable
-        and costs gamma 1046; ``"allpass"`` mirrors the zero to ``-0.1725`` and gives gamma 3.126
-        with a stable ``Q`` - use it for fractional delays.
+        26.4 kHz and half a sample: a zero at ``z = -5.80``): ``"exact"`` is then refused (see
+        ``allow_unstable_inverse``; allowed, the fictitious plant is unstable and the certified ``Q``
+        is itself unstable, gamma about 1046); ``"allpass"`` mirrors the zero to ``-0.1725`` and
+        gives gamma 3.126 with a stable ``Q`` - use it for fractional delays.
         ``"realized"`` (discrete time only): the all-pass based inverse *and* the delay
         ``z^-d`` (``d`` the relative degree of ``P_n,d`` in ``z``) that makes the realized DO
         causal, ``P = z^-d P_id,d (A / (gain B_s B_bar))``: exactly the loop that
@@ -305,6 +312,14 @@ def design_q(
         ``"exact"``/``"allpass"`` the synthesis never sees that delay (it cancels in
         ``P_id,d P_n,d^-1``); on the HDD at 26.4 kHz with one sample of delay the realized loop
         then keeps only ``r1 = 0.011``.
+    allow_unstable_inverse : bool
+        ``False`` (default): ``inverse_model="exact"`` with a non-minimum-phase ``P_n`` raises
+        :class:`~dostudy.errors.UnstableInverseError` (the exact inverse is unstable, the DO built on
+        it is not internally stable, and Theorem 1 would cover a loop that is not the realized one).
+        ``True`` designs it anyway, to study that gap (notebooks 03 and 06). Either way an unstable
+        pole-zero pair of ``P_id P_n^-1`` is cancelled only when it is one shared root
+        (:func:`~dostudy.synthesis.fictitious.factor_fictitious_plant`); :attr:`QDesign.cancellations`
+        records every pair.
     dt : float, optional
         Sample time [s], ``> 0``, for continuous ``P_id``, ``P_n``: design in discrete time. For
         discrete models it may be omitted (or must equal theirs).
@@ -322,19 +337,25 @@ def design_q(
         :func:`~dostudy.models.weights.weight_bandwidth_hz` (the inverse of eq. 2: Table 2's
         omega_B*; a weight not of that form raises and needs its frequency here).
     method : {"auto", "riccati", "lmi"}, optional
-        Discrete time only: the route of :func:`~dostudy.synthesis.hinfsyn.hinfsyn`; ``None`` means
+        Continuous time: ``None`` or ``"lmi"`` (default) is the paper's LMI route
+        (:func:`~dostudy.synthesis.lmi.hinfsyn_lmi` with the stable-Q ladder of ``stable_q``);
+        ``"riccati"`` or ``"auto"`` take :func:`~dostudy.synthesis.hinfsyn.hinfsyn`, whose central
+        Riccati controller at a level is unique, so its numbers are the same on every BLAS kernel and
+        realization (the HDD study's choice, :attr:`~dostudy.studies.hdd.config.StudyConfig.q_method`);
+        there ``stable_q="require"`` raises for an unstable Q, the other values only report it.
+        Discrete time: the route of :func:`~dostudy.synthesis.hinfsyn.hinfsyn`; ``None`` means
         ``"auto"``: the sb10dd Riccati route (``P_id,d P_n,d^-1`` of ZOH models is bi-proper, so
         eq. 12 is regular and plain sb10dd applies; 0.12-0.18 s per call on the HDD at 20-100 kHz,
         certified), the LMI route (the paper's) only when it fails. ``"lmi"`` forces the LMI: on the
         HDD at 26.4 kHz gamma 2.9137 (+0.07 %) in about 3 s with ``suboptimality=1e-3``, about 45 s
-        at its default ``1e-5`` (failed design solves). The continuous design is the paper's LMI
-        route and takes no ``method``.
+        at its default ``1e-5`` (failed design solves).
     **synthesis_options
-        Continuous time: passed to :func:`~dostudy.synthesis.lmi.hinfsyn_lmi` (``suboptimality``,
+        Continuous time, LMI route: passed to :func:`~dostudy.synthesis.lmi.hinfsyn_lmi` (``suboptimality``,
         ``gamma``, ``max_controller_pole``, ...); ``design_objective`` defaults to
         :data:`PAPER_DESIGN_OBJECTIVE` (``"conditioning"``, the study's), not the ``"auto"`` of
         ``hinfsyn_lmi``: pass ``design_objective="auto"`` for plants like the NSS HDD model.
-        Discrete time: keywords of :func:`~dostudy.synthesis.hinfsyn.hinfsyn` (``gamma``,
+        Discrete time, and the continuous ``"riccati"``/``"auto"`` methods: keywords of
+        :func:`~dostudy.synthesis.hinfsyn.hinfsyn` (``gamma``,
         ``suboptimality``, ``timeout``, ``lmi_options``, ...).
 
     Returns
@@ -344,7 +365,10 @@ def design_q(
     Raises
     ------
     NotSISOError, ImproperModelError, InvalidParameterError
-        Bad models (see :func:`~dostudy.synthesis.plant.fictitious_plant`).
+        Bad models (see :func:`~dostudy.synthesis.fictitious.fictitious_plant`).
+    UnstableInverseError
+        ``inverse_model="exact"`` with a non-minimum-phase ``P_n`` (the message names
+        ``inverse_model="allpass"``).
     NotStabilizableError, InfeasibleError, SolverInaccurateError, ReconstructionError
         From the synthesis.
     VerificationError
@@ -375,24 +399,42 @@ def design_q(
         return _design_q_discrete(
             P_id, P_n, W1, W2, cancel_rtol=cancel_rtol, stable_q=stable_q, inverse_model=inverse_model,
             sensor_noise=sensor_noise, dt=dt, delay=delay, weight_rule=weight_rule,
-            weight_frequencies_hz=weight_frequencies_hz, method=method, synthesis_options=synthesis_options,
+            weight_frequencies_hz=weight_frequencies_hz, method=method,
+            allow_unstable_inverse=allow_unstable_inverse, synthesis_options=synthesis_options,
         )
     if check_finite("delay", delay) != 0.0:
         raise InvalidParameterError(
             f"delay={delay!r} s needs a sample time: give dt [s] to design in discrete time "
             "(a continuous design has no input delay)"
         )
-    if method is not None:
-        raise InvalidParameterError(
-            f"method={method!r} applies to the discrete design only (give dt); the continuous design "
-            "is the paper's LMI route (use dostudy.synthesis.hinfsyn on generalized_plant(...) for others)"
-        )
+    if method is not None and method not in METHODS:
+        raise InvalidParameterError(f"method must be None or one of {METHODS}, got {method!r}")
+    if stable_q not in STABLE_Q_CHOICES:
+        raise InvalidParameterError(f"stable_q must be one of {STABLE_Q_CHOICES}, got {stable_q!r}")
+    if inverse_model == "exact" and not allow_unstable_inverse:
+        refuse_unstable_inverse(P_n)
     nominal = mirrored_model(P_n) if inverse_model == "allpass" else P_n
-    P = fictitious_plant(P_id, nominal, cancel_rtol=cancel_rtol)
+    factored = factor_fictitious_plant(P_id, nominal, cancel_rtol=cancel_rtol)
+    P = factored.P
     G = generalized_plant(P, W1, W2)
     G_design = G if sensor_noise is None else generalized_plant(P, W1, W2, Wn=sensor_noise)
-    res = _synthesize_q(G_design, stable_q, synthesis_options)
-    Q = res.K
+    if method in (None, "lmi"):
+        # the paper's route (eq. 13) with the stable-Q ladder of the LMI synthesis
+        res = _synthesize_q(G_design, stable_q, synthesis_options)
+        Q, Q_shifted, gamma = res.K, res.K_shifted, res.gamma
+    else:
+        # the certified entry point: the central (Riccati) controller, unique for a given plant and
+        # level, so its numbers do not depend on the BLAS kernel or the realization (an LMI point is
+        # one of many feasible ones and does)
+        res = hinfsyn(G_design, method=method, **synthesis_options)
+        Q, gamma = res.K, res.verified_gamma
+        Q_shifted = _shifted(Q)
+        if stable_q == "require" and not (Q.nstates == 0 or spectral_abscissa(np.asarray(Q.A, float)) < 0):
+            raise VerificationError(
+                f"stable_q='require': the {res.route} route's Q has a pole with real part "
+                f"{spectral_abscissa(np.asarray(Q.A, float)):.3g} rad/s >= 0; the Riccati routes have no "
+                "stable-Q constraint - use method='lmi' (its stable-Q ladder) or a larger suboptimality"
+            )
     # the paper's objective, rebuilt on eq. (12) itself (not the synthesis's own report)
     objective_gamma = float(hinf_norm(G.lft(Q)))
     th = theorem1_check(P, Q)
@@ -404,14 +446,16 @@ def design_q(
         )
     return QDesign(
         Q=Q,
-        Q_shifted=res.K_shifted,
-        gamma=res.gamma,
+        Q_shifted=Q_shifted,
+        gamma=gamma,
         fictitious_plant=P,
         plant=G_design,
         synthesis=res,
         theorem1=th,
         objective_gamma=objective_gamma,
         sensor_noise=sensor_noise,
+        inverse_model=inverse_model,
+        cancellations=factored.cancellations,
     )
 
 
@@ -457,7 +501,8 @@ def _discrete_weight(name, W, dt, f_hz, rule):
 
 
 def _design_q_discrete(P_id, P_n, W1, W2, *, cancel_rtol, stable_q, inverse_model, sensor_noise, dt,
-                       delay, weight_rule, weight_frequencies_hz, method, synthesis_options) -> QDesign:
+                       delay, weight_rule, weight_frequencies_hz, method, allow_unstable_inverse,
+                       synthesis_options) -> QDesign:
     """:func:`design_q` in discrete time (the models, weights and synthesis in ``z``)."""
     if weight_rule not in WEIGHT_RULES:
         raise InvalidParameterError(f"weight_rule must be one of {WEIGHT_RULES}, got {weight_rule!r}")
@@ -473,12 +518,15 @@ def _design_q_discrete(P_id, P_n, W1, W2, *, cancel_rtol, stable_q, inverse_mode
         )
     freqs = freqs + (None,) * (3 - len(freqs))
     Pid_d, Pn_d, dt, delay = _discrete_models(P_id, P_n, dt, delay)
+    if inverse_model == "exact" and not allow_unstable_inverse:
+        refuse_unstable_inverse(Pn_d)
     if inverse_model == "realized":
         # the causality delay of the realized DO, z^-d, belongs to the loop Q must stabilize
-        P = _realized_plant(Pid_d, Pn_d, dt, cancel_rtol)
+        P, cancellations = _realized_plant(Pid_d, Pn_d, dt, cancel_rtol)
     else:
         nominal = Pn_d if inverse_model == "exact" else mirrored_model(Pn_d)
-        P = fictitious_plant(Pid_d, nominal, cancel_rtol=cancel_rtol)
+        factored = factor_fictitious_plant(Pid_d, nominal, cancel_rtol=cancel_rtol)
+        P, cancellations = factored.P, factored.cancellations
     W1d = _discrete_weight("W1", W1, dt, freqs[0], weight_rule)
     W2d = _discrete_weight("W2", W2, dt, freqs[1], weight_rule)
     Wnd = None if sensor_noise is None else _discrete_weight("sensor_noise", sensor_noise, dt, freqs[2],
@@ -499,6 +547,7 @@ def _design_q_discrete(P_id, P_n, W1, W2, *, cancel_rtol, stable_q, inverse_mode
         Q=Q, Q_shifted=_shifted(Q), gamma=res.verified_gamma, fictitious_plant=P, plant=G_design,
         synthesis=res, theorem1=th, objective_gamma=objective_gamma, sensor_noise=Wnd, dt=dt,
         delay=delay, weight_rule=weight_rule, weights=(W1d, W2d), inverse_model=inverse_model,
+        cancellations=cancellations,
     )
     if stable_q == "require" and not design.q_stable:
         rho = spectral_radius(np.asarray(Q.A, dtype=float))
@@ -523,9 +572,10 @@ def _realized_plant(Pid_d, Pn_d, dt, cancel_rtol):
     origin is left for the synthesis (putting the delay first left one, and the Riccati rank
     test on the unit circle failed).
     """
-    P = fictitious_plant(Pid_d, mirrored_model(Pn_d), cancel_rtol=cancel_rtol)
+    factored = factor_fictitious_plant(Pid_d, mirrored_model(Pn_d), cancel_rtol=cancel_rtol)
+    P = factored.P
     d = classify(Pn_d).relative_degree
-    return control.series(P, _shift(d, dt)) if d > 0 else P
+    return (control.series(P, _shift(d, dt)) if d > 0 else P), factored.cancellations
 
 
 def _shifted(Q: control.StateSpace) -> control.StateSpace | None:

@@ -1,4 +1,4 @@
-"""The fictitious plant ``P = P_id P_n^-1`` and the generalized plant of eq. (12).
+"""The generalized plant of eq. (12) (the fictitious plant ``P = P_id P_n^-1`` is in :mod:`.fictitious`).
 
 Kim & Suh (2020), Sections 2.2-2.3: the Q filter sees the single plant
 ``P = P_id P_n^-1`` (eq. 3); with the weights ``W1`` (on the residual disturbance
@@ -25,28 +25,24 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import (
-    ImproperModelError,
     InvalidParameterError,
     ModelError,
     NotStabilizableError,
     VerificationError,
 )
-from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients
+from ..lti.convert import ss_matrices, tf_coefficients
 from ..lti.discrete import sample_time
-from ..lti.realize import cascade_from_roots, cascade_realization
+from ..lti.realize import cascade_realization
 
 __all__ = [
     "GeneralizedPlant",
-    "fictitious_plant",
+    "common_timebase",
     "generalized_plant",
     "check_stabilizable",
     "check_detectable",
-    "CANCEL_RTOL",
     "PBH_TOL",
 ]
 
-#: Default relative tolerance under which a zero and a pole of ``P_id P_n^-1`` cancel.
-CANCEL_RTOL = 1e-6
 #: Default relative tolerance of the PBH rank tests.
 PBH_TOL = 1e-9
 
@@ -325,104 +321,6 @@ def check_detectable(C, A, *, tol: float = PBH_TOL, discrete: bool = False) -> N
     _pbh(A.T, C.T, tol, "(C2, A) is not detectable", "unobservable from y", discrete)
 
 
-def _cancel(zeros: np.ndarray, poles: np.ndarray, rtol: float):
-    zeros = list(np.asarray(zeros, dtype=complex))
-    poles = list(np.asarray(poles, dtype=complex))
-    allr = np.abs(np.array(zeros + poles)) if zeros or poles else np.array([1.0])
-    floor = 1e-8 * max(float(np.max(allr)), 1e-300)
-    kept_z = []
-    n_cancel = 0
-    for z in zeros:
-        if poles:
-            d = np.abs(np.array(poles) - z)
-            i = int(np.argmin(d))
-            if d[i] <= rtol * max(abs(z), abs(poles[i]), floor):
-                poles.pop(i)
-                n_cancel += 1
-                continue
-        kept_z.append(z)
-    return np.array(kept_z, dtype=complex), np.array(poles, dtype=complex), n_cancel
-
-
-def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.StateSpace:
-    """The plant ``P = P_id P_n^-1`` seen by the Q filter (eq. 3), as a minimal realization.
-
-    The zeros of ``P`` are the roots of ``num(P_id)`` and ``den(P_n)``, its poles the
-    roots of ``den(P_id)`` and ``num(P_n)``, each polynomial factored separately (more
-    accurate than factoring the product). A zero and a pole cancel when
-    ``|z - p| <= cancel_rtol * max(|z|, |p|)``, so that for ``P_id = P_n P_r`` the
-    result is ``P_r`` even when ``P_n`` is unstable or non-minimum phase. The result
-    is realized by :func:`dostudy.lti.realize.cascade_realization` (cascade of sections).
-
-    Parameters
-    ----------
-    P_id, P_n : control.TransferFunction or control.StateSpace
-        Identified plant and nominal model, SISO, ``P_n != 0``; both continuous-time, or both
-        discrete-time with the same sample time (e.g. both sampled by
-        :func:`~dostudy.lti.sampling.zoh_with_delay`): the roots are then in ``z`` and the
-        result keeps the ``dt``.
-    cancel_rtol : float
-        Relative pole-zero cancellation tolerance (default :data:`CANCEL_RTOL`). Raise
-        it when ``P_id`` was built numerically with repeated roots.
-
-    Returns
-    -------
-    control.StateSpace
-        Minimal realization of ``P``.
-
-    Raises
-    ------
-    NotSISOError
-        A model is not SISO.
-    ImproperModelError
-        ``P`` is improper: relative degree ``d(P_id) - d(P_n) < 0``.
-    InvalidParameterError
-        NaN/inf coefficients, ``P_n = 0``, an invalid tolerance, or ``P_id`` and ``P_n`` on
-        different time bases.
-
-    Examples
-    --------
-    >>> from dostudy.models import hdd_models
-    >>> from dostudy.synthesis.plant import fictitious_plant
-    >>> m = hdd_models()
-    >>> P = fictitious_plant(m.P_id, m.P_n)  # P_id = P_n P_r, so P = P_r (eq. 26)
-    >>> P.nstates, round(float(abs(P(0))), 6)
-    (2, 1.0)
-    """
-    if not (0.0 < cancel_rtol < 0.1):
-        raise InvalidParameterError(f"cancel_rtol must be in (0, 0.1), got {cancel_rtol!r}")
-    dt = _common_timebase([("P_id", P_id), ("P_n", P_n)])
-    tid = as_siso_tf(P_id, "P_id", allow_discrete=dt is not None)
-    tn = as_siso_tf(P_n, "P_n", allow_discrete=dt is not None)
-    nid, did = tf_coefficients(tid)
-    nn, dn = tf_coefficients(tn)
-    if np.all(nn == 0):
-        raise InvalidParameterError("P_n is identically zero and has no inverse")
-    if np.all(nid == 0):
-        raise InvalidParameterError("P_id is identically zero: the fictitious plant P_id P_n^-1 is zero")
-    d_id = len(did) - len(nid)
-    d_n = len(dn) - len(nn)
-    if d_id - d_n < 0:
-        raise ImproperModelError(
-            f"P = P_id P_n^-1 is improper: relative degree d(P_id) - d(P_n) = {d_id} - {d_n} "
-            f"= {d_id - d_n} < 0; "
-            "the nominal model must not have a larger relative degree than the identified plant"
-        )
-
-    def rts(p):
-        return np.roots(p) if len(p) > 1 else np.array([], dtype=complex)
-
-    zeros = np.concatenate([rts(nid), rts(dn)])
-    poles = np.concatenate([rts(did), rts(nn)])
-    gain = (nid[0] * dn[0]) / (did[0] * nn[0])
-    zeros, poles, _ = _cancel(zeros, poles, cancel_rtol)
-    P = cascade_from_roots(float(gain), zeros, poles)
-    if dt is None:
-        return P
-    # the cascade is algebraic in the variable: the same sections realize the function of z
-    return control.ss(P.A, P.B, P.C, P.D, dt)
-
-
 def _siso_mats(sys, name):
     r = cascade_realization(sys, name)
     n = r.nstates
@@ -440,7 +338,7 @@ def _is_static(sys) -> bool:
     return False
 
 
-def _common_timebase(models) -> float | bool | None:
+def common_timebase(models) -> float | bool | None:
     """The one discrete ``dt`` of ``models`` (``(name, model)`` pairs), or ``None`` if continuous.
 
     Static gains (numbers, models without states) fit any time base. Every other model must be
@@ -535,7 +433,7 @@ def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
     >>> G.sys.nstates, G.sys.input_labels, G.sys.output_labels  # O(P) + O(W1) + O(W2) states
     (6, ['w', 'u_Q'], ['z1', 'z2', 'y'])
     """
-    dt = _common_timebase((("P", P), ("W1", W1), ("W2", W2), ("Wn", Wn)))
+    dt = common_timebase((("P", P), ("W1", W1), ("W2", W2), ("Wn", Wn)))
     # discrete time: the same formulas (eqs. 6-12 hold for z as for s), on the models' own dt
     mats = _siso_mats_any
     tb = {} if dt is None else {"dt": dt}

@@ -98,6 +98,7 @@ def test_allpass_inverse_model_makes_theorem1_cover_the_realized_loop():
     # (eq. 16), so the Q-loop it really closes is P_r * B_us/B_bar, not P_r.
     import control
 
+    from dostudy.errors import UnstableInverseError
     from dostudy.models import mirrored_model
     from dostudy.synthesis import theorem1_check
 
@@ -108,7 +109,9 @@ def test_allpass_inverse_model_makes_theorem1_cover_the_realized_loop():
     P_n = -(s - 2 * np.pi * 500.0) / (s + 2 * np.pi * 100.0)
     P_id = P_n * P_r
     realized = P_r * (P_n / mirrored_model(P_n))
-    exact = design_q(P_id, P_n, W1, W2)  # the paper's P = P_id P_n^-1 = P_r
+    with pytest.raises(UnstableInverseError, match="inverse_model='allpass'"):
+        design_q(P_id, P_n, W1, W2)  # refused by default: the exact inverse is unstable
+    exact = design_q(P_id, P_n, W1, W2, allow_unstable_inverse=True)  # the paper's P = P_r
     aware = design_q(P_id, P_n, W1, W2, inverse_model="allpass")
     assert exact.theorem1.stable and aware.theorem1.stable  # each certified for its own plant
     assert not theorem1_check(realized, exact.Q).stable  # ... but the paper's Q fails the real loop
@@ -141,7 +144,8 @@ def test_theorem1_check_is_strict_about_the_sign_of_the_abscissa():
 # ---------------------------------------------------------------- the noise-aware design
 def test_noise_aware_design_rolls_off_and_its_objective_is_rechecked():
     from dostudy.models.weights import sensor_noise_weight
-    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+    from dostudy.synthesis.fictitious import fictitious_plant
+    from dostudy.synthesis.plant import generalized_plant
 
     m = hdd_models()
     W1, W2 = table2_weights()

@@ -28,11 +28,20 @@ from dostudy.errors import (
     SolverInaccurateError,
     VerificationError,
 )
+from dostudy.lti.convert import tf_coefficients
 from dostudy.lti.sampling import zoh_with_delay
-from dostudy.models import ModelType, classify, hdd_models, random_plant, sp_weight, table2_weights
+from dostudy.models import (
+    ModelType,
+    classify,
+    hdd_models,
+    mirrored_model,
+    random_plant,
+    sp_weight,
+    table2_weights,
+)
 from dostudy.models.weights import discretize_weight, sensor_noise_weight, weight_bandwidth_hz
 from dostudy.synthesis.design import design_q
-from dostudy.synthesis.plant import fictitious_plant
+from dostudy.synthesis.fictitious import fictitious_plant
 from tests.certificates import q_loop_poles
 from tests.scopes import MODULE
 
@@ -82,8 +91,9 @@ def hdd():
     out = {}
     for fs, d, inv in HDD_CASES:
         dt = 1.0 / fs if fs != 1 / DT_26K else DT_26K
+        # the exact inverse at a fractional delay (non-minimum-phase P_n,d) is studied on purpose
         out[(round(fs / 1e3, 1), d, inv)] = (dt, design_q(m.P_id, m.P_n, W1, W2, dt=dt, delay=d * dt,
-                                                            inverse_model=inv))
+                                                            inverse_model=inv, allow_unstable_inverse=True))
     return m, W1, W2, out
 
 
@@ -241,7 +251,7 @@ def hdd_models_and_weights():
         (dict(dt=math.nan), "dt"),
         (dict(dt=DT_26K, delay=-1e-6), "delay"),
         (dict(delay=1e-6), "sample time"),
-        (dict(method="riccati"), "discrete design only"),
+        (dict(method="newton"), "method"),
         (dict(dt=DT_26K, method="newton"), "method"),
         (dict(dt=DT_26K, weight_rule="euler"), "weight_rule"),
         (dict(dt=DT_26K, weight_frequencies_hz=(1e3,)), "2 or 3"),
@@ -295,6 +305,15 @@ REASONS: list = []
 N_EXAMPLES = 24
 
 
+def _ratio_sharing_only_poles(P_id_d, P_n_d) -> control.StateSpace:
+    """``P_id,d / P_n,d`` with the common poles divided out of ``den P_id,d`` and nothing else."""
+    (n_id, d_id), (n_n, d_n) = (tf_coefficients(control.tf(x)) for x in (P_id_d, P_n_d))
+    quotient, remainder = np.polydiv(d_id / d_id[0], d_n / d_n[0])
+    assert np.max(np.abs(remainder)) <= 1e-9 * np.max(np.abs(d_id / d_id[0]))
+    num = n_id / d_id[0] * d_n[0]
+    return control.ss(control.tf(num, np.polymul(quotient, n_n), P_id_d.dt))
+
+
 def _weights_for(lo=0.5, hi=50.0):
     # eq. (2) weights in the frequency range of the random models [rad/s] (continuous: design_q samples them)
     wb = np.sqrt(lo * hi) / (2 * np.pi)
@@ -318,7 +337,10 @@ def test_theorem1_property_in_the_unit_circle(seed, mt, stable, dt, delay_sample
     W1, W2 = _weights_for()
     RUN["examples"] += 1
     try:
-        d = design_q(P_n * P_r, P_n, W1, W2, dt=dt, delay=delay_samples * dt, inverse_model=inverse)
+        # the exact inverse of a non-minimum-phase P_n,d is refused by default; allowed here so that
+        # Theorem 1 is checked on the true plant P_id,d / P_n,d (below)
+        d = design_q(P_n * P_r, P_n, W1, W2, dt=dt, delay=delay_samples * dt, inverse_model=inverse,
+                     allow_unstable_inverse=True)
     except (InfeasibleError, NotStabilizableError, SolverInaccurateError, ModelError) as exc:
         # counted and shown (e.g. a sampled zero on the unit circle refused by the all-pass inverse)
         INFEASIBLE[type(exc).__name__] += 1
@@ -337,6 +359,15 @@ def test_theorem1_property_in_the_unit_circle(seed, mt, stable, dt, delay_sample
     poles = q_loop_poles(d.fictitious_plant, d.Q)
     assert np.max(np.abs(poles)) < 1.0, f"Theorem 1 violated: |z| = {np.max(np.abs(poles))}"
     assert d.theorem1.stable and math.isfinite(d.gamma)
+    # ... and on the true ratio: only the poles ZOH maps exactly (e^{pT} of P_n's poles, shared by
+    # P_id,d and P_n,d) are divided out, by polynomial division; an unstable pole of P_n,d^-1 that
+    # is only close to a zero of P_id,d must not be lost
+    delay = delay_samples * dt
+    Pid_d, Pn_d = zoh_with_delay(P_n * P_r, dt, delay), zoh_with_delay(P_n, dt, delay)
+    nominal = Pn_d if inverse == "exact" else mirrored_model(Pn_d)
+    true_poles = q_loop_poles(_ratio_sharing_only_poles(Pid_d, nominal), d.Q)
+    worst = np.max(np.abs(true_poles))
+    assert worst < 1.0, f"Theorem 1 violated on the true plant: |z| = {worst}"
     event(f"{mt.name} delay {delay_samples} {inverse}")
 
 

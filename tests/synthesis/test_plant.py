@@ -15,11 +15,11 @@ from dostudy.errors import (
     VerificationError,
 )
 from dostudy.models import ModelType, hdd_models, random_plant, table2_weights
+from dostudy.synthesis.fictitious import fictitious_plant
 from dostudy.synthesis.plant import (
     GeneralizedPlant,
     check_detectable,
     check_stabilizable,
-    fictitious_plant,
     generalized_plant,
 )
 from tests.frf import assert_same_frf
@@ -161,7 +161,11 @@ def test_pbh_checks():
 
 
 def test_cancel_tolerance_is_relative_to_the_larger_root():
-    from dostudy.synthesis.plant import _cancel
+    from dostudy.synthesis.fictitious import _cancel as _cancel_records
+
+    def _cancel(zeros, poles, rtol):
+        z, p, records = _cancel_records(zeros, poles, rtol)
+        return z, p, sum(c.cancelled for c in records)
 
     # |p - z| = 0.0101 <= 0.01 max(|z|, |p|) = 0.010101: cancelled (not against |z| = 1 alone)
     z, p, n = _cancel(np.array([1.0]), np.array([1.0101, -5.0]), 0.01)

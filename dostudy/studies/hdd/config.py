@@ -106,6 +106,19 @@ class StudyConfig:
         The delay of that scan [samples] (one sample: a computation delay of a full period).
     servo_rate_hz, servo_delay_samples : float
         The target servo clock: 26.4 kHz with one sample of delay.
+    q_method : {"riccati", "lmi"}
+        Synthesis route of the study's Q (:func:`~dostudy.synthesis.design.design_q`).
+        ``"riccati"`` (default): the certified central controller of
+        :func:`~dostudy.synthesis.hinfsyn.hinfsyn`, regularized on the paper's singular problem. It
+        is unique for a given plant and level, so the study's numbers are the same on every BLAS
+        kernel and for every realization of the plant. ``"lmi"``: the paper's LMI route (eq. 13);
+        it solves the same problem to nearly the same gamma, but its design solve returns one of
+        many feasible points, and which one moves with the BLAS kernel (gamma 3.0919 / 3.0922 /
+        3.0983 under the Haswell / Sandybridge / Prescott kernels on one machine).
+    q_suboptimality : float
+        Design level of the study's Q, relative to the best verified level found [-] (the central
+        controller at ``gamma_best (1 + q_suboptimality)``): slightly above the optimum, where Q
+        is better conditioned (the level the LMI route's ladder accepted on the paper's problem).
 
     Examples
     --------
@@ -156,6 +169,8 @@ class StudyConfig:
     sampled_scan_delay: float = 1.0
     servo_rate_hz: float = 26.4e3
     servo_delay_samples: float = 1.0
+    q_method: str = "riccati"
+    q_suboptimality: float = 2.0e-3
 
     def __post_init__(self) -> None:
         a = check_finite("alpha", self.alpha)
@@ -201,6 +216,9 @@ class StudyConfig:
             raise InvalidParameterError(
                 f"noise_weight_hf_ratio must be >= 1, got {self.noise_weight_hf_ratio}"
             )
+        if self.q_method not in ("riccati", "lmi"):
+            raise InvalidParameterError(f"q_method must be 'riccati' or 'lmi', got {self.q_method!r}")
+        set_("q_suboptimality", check_positive("q_suboptimality", self.q_suboptimality))
         if self.fig9_hold not in ("foh", "zoh"):
             raise InvalidParameterError(f"fig9_hold must be 'foh' or 'zoh', got {self.fig9_hold!r}")
         if self.estimator_ratio <= 1.0:

@@ -323,7 +323,7 @@ def metric_degeneracy(suboptimalities=(2e-3, 1e-2, 5e-2)):
     lo_z, hi_z = CONFIG.zeta_bounds
     rows = []
     for s_rel in suboptimalities:
-        qd = q_design_at(0.0, suboptimality=float(s_rel), max_suboptimality=max(0.1, float(s_rel)))
+        qd = q_design_at(0.0, suboptimality=float(s_rel))
         for reading in ("do", "total"):
             opt, do = realize_proposed(qd, reading, "parallel")
             tau, zeta = opt.spec.complex_poles[0]

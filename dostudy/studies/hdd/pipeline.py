@@ -107,7 +107,12 @@ def _base():
 @functools.lru_cache(maxsize=16)
 def _q_design(noise_gain: float = DESIGN_LEVEL_PAPER) -> QDesign:
     m, W1, W2, _ = _base()
-    return design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(noise_gain))
+    return design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(noise_gain), **_q_synthesis())
+
+
+def _q_synthesis() -> dict:
+    """The synthesis keywords of the study's Q (:attr:`~.config.StudyConfig.q_method`)."""
+    return dict(method=CONFIG.q_method, suboptimality=CONFIG.q_suboptimality)
 
 
 @functools.lru_cache(maxsize=32)
@@ -154,11 +159,16 @@ def realize_proposed(qd: QDesign, metric_loop: str = "total", structure: str = "
 
 
 def q_design_at(noise_gain: float = DESIGN_LEVEL_PAPER, **synthesis_options) -> QDesign:
-    """The HDD Q at a sensor-noise level, with optional synthesis options (e.g. ``suboptimality``)."""
+    """The HDD Q at a sensor-noise level, with optional synthesis options (e.g. ``suboptimality``).
+
+    The options override the study's (:attr:`~.config.StudyConfig.q_method` and
+    ``q_suboptimality``); LMI options need ``method="lmi"``.
+    """
     if not synthesis_options:
         return _q_design(float(noise_gain))
     m, W1, W2, _ = _base()
-    return design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(noise_gain), **synthesis_options)
+    options = {**_q_synthesis(), **synthesis_options}
+    return design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(noise_gain), **options)
 
 
 def design_level_check(noise_gain: float) -> Realizability:
