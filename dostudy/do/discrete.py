@@ -37,7 +37,7 @@ import numpy as np
 
 from ..errors import IllPosedError, ImproperModelError, InvalidParameterError, ModelError, TimeBaseError
 from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients
-from ..lti.realize import companion_realization, diagonal_balance, row_realization
+from ..lti.realize import companion_realization, diagonal_balance, minimal_realization, row_realization
 from ..lti.sections import unit_circle_response
 from ..models.classify import ModelType, classify
 from ..synthesis.loop_shift import shifted_q_polynomials
@@ -173,21 +173,6 @@ def _filter_z(
     return tfm, None
 
 
-def _minimal_if_exact_z(sys: control.StateSpace, dt: float, rtol: float) -> control.StateSpace:
-    if sys.nstates == 0:
-        return sys
-    try:
-        red = control.minreal(sys, tol=None, verbose=False)
-    except Exception:  # noqa: BLE001 - numerical failure: keep the full realization
-        return sys
-    if red.nstates == sys.nstates:
-        return sys
-    w = unit_circle_grid(dt)
-    h_full = z_response(sys, w)
-    err = np.max(np.abs(h_full - z_response(red, w)) / np.maximum(np.abs(h_full), 1e-300))
-    return _with_dt(red, dt) if err <= rtol else sys
-
-
 def assemble_z(
     q_design_or_Q, P_n, *, name, compensator, optional_filter, degree_rule, wellposed_tol,
     minimal_rtol, compensator_zeros,
@@ -282,7 +267,7 @@ def assemble_z(
         C_full = control.series(Q_shift, _realize_z(F, dt))
         row = row_realization([np.polymul(nf, n_y), -np.polymul(nf, n_u)], np.polymul(df, den))
         block = _with_dt(diagonal_balance(control.series(_with_dt(row, dt), Q_shift)), dt)
-    C_DO = _minimal_if_exact_z(C_full, dt, minimal_rtol)
+    C_DO = minimal_realization(C_full, minimal_rtol)  # dt kept
     if C_DO.nstates < C_full.nstates:
         notes.append(f"removed {C_full.nstates - C_DO.nstates} cancelling mode(s)")
     design = tuple(

@@ -485,6 +485,8 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
     bal = balanced_minimal(sys.A, sys.B, sys.C, discrete=discrete, hsv_rtol=hsv_rtol)
     if bal is not None:
         Ar, Br, Cr, _ = bal
+        if Ar.shape[0] == sys.nstates:
+            return sys  # already minimal: kept as it came
         red = control.ss(Ar, Br, Cr, D, dt) if Ar.size else control.ss([], [], [], D, dt)
     else:
         try:
@@ -492,7 +494,7 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
         except Exception:  # noqa: BLE001 - slycot/numerical failure: keep the full realization
             return sys
         red = control.ss(red.A, red.B, red.C, red.D, dt)
-    if red.nstates == sys.nstates and bal is None:
+    if red.nstates == sys.nstates:
         return sys
     return red if _response_error(sys, red) <= rtol else sys
 

@@ -132,9 +132,15 @@ def test_minimal_if_exact_keeps_a_reduction_that_changes_the_response(monkeypatc
 
     full = control.ss([[-2.0, 0.0], [0.0, -5.0]], [[0.0], [1.0]], [[1.0, 1.0]], [[0.0]])
     wrong = control.ss([[-5.0]], [[1.0]], [[1.001]], [[0.0]])  # 0.1 % off everywhere
+    # the stable route (balanced truncation) and the unstable one (minreal) are both checked
+    reduced = (wrong.A, wrong.B, wrong.C, None)
+    monkeypatch.setattr(realize_mod, "balanced_minimal", lambda A, B, C, **k: reduced)
+    assert realize_mod.minimal_if_exact(full, 1e-4) is full
+    assert realize_mod.minimal_if_exact(full, 2e-3).nstates == 1
+    monkeypatch.setattr(realize_mod, "balanced_minimal", lambda A, B, C, **k: None)
     monkeypatch.setattr(realize_mod.control, "minreal", lambda sys, tol=None, verbose=False: wrong)
     assert realize_mod.minimal_if_exact(full, 1e-4) is full
-    assert realize_mod.minimal_if_exact(full, 2e-3) is wrong
+    assert realize_mod.minimal_if_exact(full, 2e-3).nstates == 1
 
     def boom(*a, **k):
         raise np.linalg.LinAlgError("slycot failure")

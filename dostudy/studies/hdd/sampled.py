@@ -48,7 +48,7 @@ from ...do.discrete import z_response
 from ...do.metric import nyquist_metrics
 from ...do.observer import do_controller
 from ...errors import DostudyError, InvalidParameterError
-from ...lti.realize import cascade_from_roots, diagonal_balance
+from ...lti.realize import cascade_from_roots, diagonal_balance, minimal_realization
 from ...lti.sampling import zoh_closed_loop_response, zoh_with_delay
 from ...servo.loop import ServoLoop, servo_loop
 from ...synthesis.design import QDesign, design_q
@@ -258,21 +258,9 @@ def _db(x: float) -> float:
     return 20.0 * math.log10(x) if x > 0 else -math.inf
 
 
-def _minimal_z(C_DO: control.StateSpace, rtol: float = 1e-9) -> control.StateSpace:
-    """A minimal, better-conditioned realization of ``C_DO`` when its unit-circle response is unchanged.
-
-    The series realizations of the DO (and the ZOH of the continuous one) are exact but poorly
-    scaled; the export to second-order sections needs ``1e-9`` and reaches it only from this one.
-    """
-    red = control.minreal(C_DO, verbose=False)
-    w = np.geomspace(1e-4, 1.0, 2000) * math.pi / C_DO.dt
-    full, part = z_response(C_DO, w), z_response(red, w)
-    err = float(np.max(np.abs(full - part)) / np.max(np.abs(full)))
-    return red if err <= rtol else C_DO
-
-
 def _judge(st: SampledSetup, route: str, level: str, C_DO, qd, gamma) -> SampledDesign:
-    C_DO = _minimal_z(C_DO)
+    # minimal and balanced when its response is unchanged to 1e-9 (exact cancellations only)
+    C_DO = minimal_realization(C_DO, 1e-9)
     # the parallel wiring (the study's default): u = -(C + C_DO) y, one total controller
     loop = servo_loop(st.P_id, control.parallel(st.C, C_DO))
     nm = nyquist_metrics(loop.L_total)

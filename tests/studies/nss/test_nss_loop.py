@@ -99,7 +99,10 @@ def test_margins_agree_with_python_control(nominal_case):
     i = int(np.argmin(np.abs(wgc / (2 * math.pi) - m.crossover_hz)))
     assert_allclose(m.crossover_hz, wgc[i] / (2 * math.pi), rtol=1e-6)
     assert_allclose(m.phase_margin_deg, pm[i], rtol=1e-6)
-    assert_allclose(m.gain_margin_db, 20 * math.log10(np.min(gm)), rtol=1e-6)
+    # python-control can also list a spurious phase crossing at w = 0 (gm ~ 1e-10, where the phase
+    # of this loop is not -180 deg): compare the gain margins at real crossings only
+    real = (wpc > 2 * math.pi * 1.0) & (gm > 1e-6)
+    assert_allclose(m.gain_margin_db, 20 * math.log10(np.min(gm[real])), rtol=1e-6)
     assert_allclose(m.sensitivity_peak_db, -20 * math.log10(sm[0]), rtol=1e-6)
 
 
