@@ -8,7 +8,8 @@ export OMP_NUM_THREADS := 1
 export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book test env lint bench clean study viewer book-html book-check nbval mutate
+.PHONY: book test env lint bench clean study viewer book-html book-check nbval mutate portability \
+	nbval-second-kernel lmi-accuracy
 
 JB := $(VENV)/bin/jupyter-book
 CHROMIUM := /usr/bin/chromium
@@ -29,6 +30,7 @@ test: $(STAMP) $(CHROMIUM)
 	@# nbval first: executing the notebooks writes book/recordings/*.rrd, which
 	@# tests/test_study_recordings.py then reads back and checks against the library
 	@$(MAKE) --no-print-directory nbval
+	@$(MAKE) --no-print-directory nbval-second-kernel
 	@echo "==> unit and property tests"
 	HYPOTHESIS_PROFILE=ci DOSTUDY_REQUIRE_BROWSER=1 $(PY) -m pytest -q tests
 	@echo "==> doctests (the Examples section of every public entry point)"
@@ -39,6 +41,23 @@ test: $(STAMP) $(CHROMIUM)
 nbval: $(STAMP)
 	@echo "==> notebooks: nbval against the committed outputs"
 	$(PY) -m pytest -q -p no:cacheprovider --nbval notebooks/ --nbval-sanitize-with tools/nbval_sanitize.cfg
+
+# Portability: the committed outputs must come out the same under another OpenBLAS kernel (it
+# rounds as another CPU would). `test` runs the synthesis notebook under Sandybridge; `portability`
+# runs every notebook and the README's design commands under every kernel this CPU supports.
+SECOND_KERNEL ?= Sandybridge
+SECOND_KERNEL_NOTEBOOKS ?= 02_framework.ipynb
+nbval-second-kernel: $(STAMP)
+	@echo "==> notebooks under OPENBLAS_CORETYPE=$(SECOND_KERNEL): $(SECOND_KERNEL_NOTEBOOKS)"
+	$(PY) tools/portability.py --kernels $(SECOND_KERNEL) --notebooks --only $(SECOND_KERNEL_NOTEBOOKS)
+
+portability: $(STAMP)
+	$(PY) tools/portability.py
+
+# Accuracy targets of the LMI route near singular optima (they move with the BLAS kernel; see
+# pyproject.toml's lmi_accuracy marker): a measurement, not part of `test`.
+lmi-accuracy: $(STAMP)
+	$(PY) -m pytest -q -p no:cacheprovider -m lmi_accuracy tests
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -70,6 +70,7 @@ EXAMPLES = {
 
 
 @pytest.mark.parametrize("name", sorted(EXAMPLES))
+@pytest.mark.lmi_accuracy
 def test_lmi_matches_published_gamma(name):
     lmi = pytest.importorskip("dostudy.synthesis.lmi")
     P, nmeas, ncon, gamma_pub = EXAMPLES[name]()
@@ -110,6 +111,7 @@ def test_riccati_matches_published_gamma(name):
 @pytest.mark.riccati
 @pytest.mark.skipif(not HAVE_SLYCOT, reason="slycot not installed")
 @pytest.mark.parametrize("name", sorted(EXAMPLES))
+@pytest.mark.lmi_accuracy
 def test_lmi_and_riccati_agree_tightly(name):
     """Both are regular problems: the two routes must agree far better than the published digits."""
     lmi = pytest.importorskip("dostudy.synthesis.lmi")

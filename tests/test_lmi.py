@@ -413,7 +413,14 @@ def test_verify_rejects_a_perturbed_controller(hdd_plant, hdd_result):
     r, opts = hdd_result, hdd_result.diagnostics.options
     assert verify(hdd_plant, r.K, r.gamma_solver, opts).gamma == r.gamma  # the accepted controller passes
     K = r.K
-    bad = control.ss(K.A, K.B, K.C, 10.0 * np.asarray(K.D))  # feedthrough x 10
+    # a feedthrough scaled until the rebuilt loop is unstable, found by its eigenvalues (which
+    # factor does it depends on the design point, not fixed across machines)
+    for factor in (10.0, -10.0, 100.0, -100.0, 1e3, -1e3):
+        bad = control.ss(K.A, K.B, K.C, factor * np.asarray(K.D))
+        if np.max(np.linalg.eigvals(np.asarray(hdd_plant.sys.lft(bad).A)).real) > 0:
+            break
+    else:
+        pytest.fail("no scaled feedthrough destabilizes the loop")
     with pytest.raises(VerificationError, match="not Hurwitz"):
         verify(hdd_plant, bad, r.gamma_solver, opts)
     rep = verify(hdd_plant, bad, r.gamma_solver, opts, raise_on_failure=False)

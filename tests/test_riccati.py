@@ -244,6 +244,7 @@ def test_lmi_gamma_opt_within_0p2_percent_of_riccati_reference(hdd_plant, hdd_re
 
 @riccati
 @needs_slycot
+@pytest.mark.lmi_accuracy
 def test_lmi_verified_gamma_within_0p2_percent_of_riccati_reference(hdd_plant, hdd_reference):
     # measured: 3.08898 vs reference 3.08510 (+0.13 %)
     lmi = pytest.importorskip("dostudy.synthesis.lmi")

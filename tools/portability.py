@@ -9,7 +9,7 @@ the probe does not answer.
 
 Usage::
 
-    .venv/bin/python tools/portability.py [--kernels K,K,...] [--notebooks] [--readme]
+    .venv/bin/python tools/portability.py [--kernels K,K,...] [--notebooks] [--readme] [--only NB ...]
 
 ``--notebooks``: nbval over the committed notebooks (as ``make nbval``) under each kernel;
 ``--readme``: the README's design commands, verbatim, under each kernel. Neither: both. The exit
@@ -85,6 +85,8 @@ def main(argv=None) -> int:
     ap.add_argument("--kernels", default=",".join(k or "default" for k in KERNELS))
     ap.add_argument("--notebooks", action="store_true")
     ap.add_argument("--readme", action="store_true")
+    ap.add_argument("--only", nargs="*", default=None,
+                    help="notebooks to check (file names in notebooks/; default: all)")
     a = ap.parse_args(argv)
     both = not (a.notebooks or a.readme)
     wanted = ["" if k == "default" else k for k in a.kernels.split(",") if k]
@@ -103,8 +105,9 @@ def main(argv=None) -> int:
                     failures.append(f"{name}: {cmd}: {r.stderr.strip()[-400:]}")
         if a.notebooks or both:
             print(f"==> [{name}] nbval against the committed outputs", flush=True)
+            targets = [f"notebooks/{n}" for n in a.only] if a.only else ["notebooks/"]
             r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--nbval",
-                                "notebooks/", "--nbval-sanitize-with", "tools/nbval_sanitize.cfg"],
+                                *targets, "--nbval-sanitize-with", "tools/nbval_sanitize.cfg"],
                                cwd=ROOT, env=kernel_env(k), check=False)
             if r.returncode != 0:
                 failures.append(f"{name}: nbval exit {r.returncode}")

@@ -118,6 +118,10 @@ __all__ = [
     "certify",
     "Certificate",
     "RESOLUTION_RTOL",
+    "working_realization",
+    "WORKING_HSV_RTOL",
+    "gamma_lower_bound",
+    "AUTO_GAP_RTOL",
 ]
 
 #: The values of ``method``.
@@ -134,7 +138,7 @@ DEFAULT_TIMEOUT = 120.0
 #: Default regularization levels of a singular problem, in the order tried (units of ``y`` per
 #: unit fictitious noise; ``z`` per unit ``u`` for the control penalty). ``1e-5`` first: the HDD
 #: sweep is monotone to ``1e-6`` and breaks down below; larger levels only when it fails.
-DEFAULT_EPS_VALUES = (1e-5, 1e-4, 1e-3, 1e-2)
+DEFAULT_EPS_VALUES = (1e-5, 1e-4, 1e-3, 1e-2, 3e-2, 1e-1)
 #: Default time scalings [rad/s] of the realization given to ``sb10ad``, tried in turn at a level
 #: until one gives a certified controller (``sb10ad``'s accuracy depends on the realization).
 DEFAULT_FREQ_SCALES = (1.0, 1e-3)
@@ -256,6 +260,13 @@ class SynthesisResult:
     fastest_controller_pole_z : float
         Discrete time: ``|z|`` of the pole of ``K`` counted in :attr:`fastest_controller_pole`
         (``nan`` in continuous time or for a static controller).
+    lower_bound : float
+        ``method="auto"`` with no requested ``gamma``: :func:`gamma_lower_bound` of the plant
+        (``nan`` otherwise, or when it failed).
+    gap : float
+        ``verified_gamma / lower_bound - 1``: how far the result is from the best any controller
+        can do (up to the lower bound's own accuracy); above :data:`AUTO_GAP_RTOL` the entry point
+        swept every regularization level and tried the LMI route before accepting it.
     """
 
     K: control.StateSpace
@@ -278,6 +289,8 @@ class SynthesisResult:
     dt: float = 0.0
     spectral_radius: float = math.nan
     fastest_controller_pole_z: float = math.nan
+    lower_bound: float = math.nan
+    gap: float = math.nan
 
     def time_of(self, route: str) -> float:
         """Wall time [s] spent in ``route`` (``nan`` if it was not tried)."""
@@ -479,11 +492,70 @@ def _riccati_discrete_module():
     return riccati_discrete
 
 
-def _riccati_call(G, eps, fs, level, opts, route) -> Candidate:
+#: Hankel singular values below this fraction of the largest belong to states that no input excites
+#: or no output sees: the working realization of :func:`working_realization` drops them (exactly).
+WORKING_HSV_RTOL = 1e-13
+
+
+def working_realization(G: GeneralizedPlant) -> GeneralizedPlant:
+    """The realization the routes solve: balanced when ``A`` is stable, so the same plant in another
+    realization (a similarity transform, a state scaling, a permuted or companion form) gives the
+    same working plant to rounding and the same controller.
+
+    A stable ``G`` (continuous: ``Re < 0``; discrete: ``|z| < 1``) is put in its square-root
+    balanced realization over all inputs ``[w, u]`` and outputs ``[z, y]``
+    (:func:`~dostudy.lti.realize.balanced_minimal`; states with Hankel values below
+    :data:`WORKING_HSV_RTOL` of the largest are neither excited nor seen and are dropped). An
+    unstable one keeps its realization (the routes then balance it diagonally as before). Every
+    controller is still certified on the plant as given.
+    """
+    from ..lti.realize import balanced_minimal
+
+    if G.n == 0:
+        return G
+    bal = balanced_minimal(G.A, G.B, G.C, discrete=G.is_discrete, hsv_rtol=WORKING_HSV_RTOL)
+    if bal is None or bal[0].shape[0] == 0:
+        return G
+    A, B, C, _ = bal
+    sys = control.ss(A, B, C, G.D, G.dt if G.is_discrete else 0)
+    return GeneralizedPlant.from_ss(sys, G.ny, G.nu)
+
+
+#: ``method="auto"``: a Riccati result more than this far above the lower bound (relative) makes the
+#: entry point sweep every regularization level and then try the LMI route.
+AUTO_GAP_RTOL = 0.01
+
+
+def gamma_lower_bound(G: GeneralizedPlant) -> float:
+    """A cheap lower bound of the optimal H-infinity level of ``G``: the minimized projected LMIs.
+
+    The gamma minimization of the LMI route (no controller is built, so none of the design solves'
+    failures near the optimum matter). A discrete plant is mapped to a continuous one by the exact
+    bilinear map (``G_c(j w) = G(e^{j theta})`` for every controller, so the optimal levels agree).
+    ``nan`` when the minimization fails.
+    """
+    from ..lti.discrete import cayley_to_continuous
+    from .lmi.stages import minimize_gamma, partition, scale
+
+    try:
+        P = G
+        if G.is_discrete:
+            Ac, Bc, Cc, Dc = cayley_to_continuous(G.A, G.B, G.C, G.D)
+            P = GeneralizedPlant.from_ss(control.ss(Ac, Bc, Cc, Dc), G.ny, G.nu)
+        opts = make_options(None)
+        Gp = partition(P, None, None, opts)
+        resolved = opts.resolve(Gp)
+        return float(minimize_gamma(scale(Gp, resolved), resolved).gamma_opt)
+    except (SynthesisError, ModelError, ValueError, np.linalg.LinAlgError):
+        return math.nan
+
+
+def _riccati_call(G, eps, fs, level, opts, route, work=None) -> Candidate:
     t0 = time.perf_counter()
     try:
         R = _riccati_module()
-        Psyn = G if eps is None else R.regularize(G, eps)
+        W = G if work is None else work
+        Psyn = W if eps is None else R.regularize(W, eps)
         if G.is_discrete:  # SLICOT sb10dd (no time scaling: fs is None)
             r = _riccati_discrete_module().riccati_hinfsyn_discrete(
                 Psyn, gamma=level, timeout=opts["timeout"], rtol=opts["rtol"])
@@ -503,16 +575,25 @@ def _riccati_stage(G: GeneralizedPlant, regular: bool, gamma, suboptimality, opt
     levels = [None] if regular else list(opts["eps_values"])
     fatal = None
     scales = (None,) if G.is_discrete else opts["freq_scales"]  # a time scaling is continuous-only
+    # sb10ad's accuracy depends on the realization: each level is solved on the plant as given and
+    # on its balanced working realization (the same plant however it was built), every time scaling,
+    # and the least verified gamma of the level is kept
+    works = [G] + [w for w in (opts.get("work_plant"),) if w is not None and w is not G]
+    solved_on: dict[int, GeneralizedPlant] = {}
     for eps in levels:
-        for fs in scales:
-            c = _riccati_call(G, eps, fs, gamma, opts, route)
-            st.candidates.append(c)
-            if isinstance(c.detail, Exception):
-                st.last_error = c.detail
-                if isinstance(c.detail, (RiccatiTimeoutError, OptionalDependencyError)):
-                    fatal = c  # a hang or a missing slycot will not improve at the next level
-                    break
-            if c.certified:
+        for work in works:
+            for fs in scales:
+                c = _riccati_call(G, eps, fs, gamma, opts, route, work)
+                st.candidates.append(c)
+                solved_on[id(c)] = work
+                if isinstance(c.detail, Exception):
+                    st.last_error = c.detail
+                    if isinstance(c.detail, (RiccatiTimeoutError, OptionalDependencyError)):
+                        fatal = c  # a hang or a missing slycot will not improve at the next level
+                        break
+                if c.certified:
+                    break  # the next time scaling of this realization: only when this one failed
+            if fatal is not None:
                 break
         if fatal is not None:
             break
@@ -522,7 +603,14 @@ def _riccati_stage(G: GeneralizedPlant, regular: bool, gamma, suboptimality, opt
     if good and suboptimality is not None:
         best = min(good, key=lambda c: c.verified_gamma)
         level = best.verified_gamma * (1.0 + suboptimality)
-        c = _riccati_call(G, best.eps, best.freq_scale, level, opts, route)
+        # the central controller at that level: on the best's realization and scaling first, then on
+        # the others (sb10ad's accuracy at a fixed level also depends on the realization)
+        combos = [(solved_on[id(best)], best.freq_scale)] + [
+            (w, f) for w in works for f in scales if (w, f) != (solved_on[id(best)], best.freq_scale)]
+        for work, fs in combos:
+            c = _riccati_call(G, best.eps, fs, level, opts, route, work)
+            if c.certified:
+                break
         st.candidates.append(c)
         good = [c] if c.certified else []
         if not c.certified:
@@ -794,6 +882,7 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
     G = _as_plant(P, nmeas, ncon)
     G.check_assumptions()
     regular = is_regular(G)
+    opts["work_plant"] = working_realization(G)
     ric_route = "riccati" if regular else "riccati_regularized"
     skipped: list[tuple[str, str]] = []
     if regular:
@@ -822,6 +911,22 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
         if st.chosen is None:
             skipped.append(("lmi", st.reason))
     chosen = stages[-1].chosen if stages else None
+    lower, gap = math.nan, math.nan
+    if method == "auto" and chosen is not None and gamma is None:
+        # is the certified controller near the best level? compare with a lower bound; far above
+        # it (a realization sb10ad handles badly, an early regularization level), keep looking
+        lower = gamma_lower_bound(opts["work_plant"])
+        gap = chosen.verified_gamma / lower - 1.0 if lower > 0 else math.nan
+        if math.isfinite(gap) and gap > AUTO_GAP_RTOL and chosen.route != "lmi" and suboptimality is None:
+            more = []
+            if not regular and sweep == "first":
+                more.append(_riccati_stage(G, regular, gamma, suboptimality, dict(opts, sweep="all")))
+            more.append(_lmi_stage(G, gamma, suboptimality, opts))
+            stages.extend(more)
+            skipped[:] = [(r, why) for r, why in skipped if not why.startswith("not needed")]
+            found = [c for st in stages if st.chosen is not None for c in (st.chosen,)]
+            chosen = min(found, key=lambda c: c.verified_gamma)
+            gap = chosen.verified_gamma / lower - 1.0
     if chosen is None:
         raise _no_controller(method, stages, skipped)
     K = chosen.K
@@ -838,7 +943,7 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *, method: str
         times=tuple((s.route, s.time) for s in stages), skipped=tuple(skipped),
         candidates=tuple(c for s in stages for c in s.candidates), total_time=time.perf_counter() - t_start,
         detail=chosen.detail, dt=dt, spectral_radius=chosen.spectral_radius,
-        fastest_controller_pole_z=fastest_z,
+        fastest_controller_pole_z=fastest_z, lower_bound=lower, gap=gap,
     )
 
 

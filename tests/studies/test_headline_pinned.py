@@ -1,10 +1,12 @@
 """The HDD study's headline numbers, pinned (issue: they were checked only by nbval, as text).
 
 ``PAPER_READING`` is the reading the study used before the fair-comparison defaults (the
-paper-level Q, the metric on the DO loop, a 1 kHz conventional Q): its values come from the
-committed outputs of notebooks 04 and 05 of that version and pin that reading as a regression.
-Tolerances: band edges and percentages ``rtol = 1e-3`` (their printed precision), margins
-``rtol = 1e-4``.
+paper-level Q, the metric on the DO loop, a 1 kHz conventional Q). The paper-level Q is the
+certified central controller of the regularized problem at 0.2 % above the best verified level
+(``StudyConfig.q_method``): the values below are the same under the Haswell, Sandybridge and
+Prescott OpenBLAS kernels to 2e-6 (``tools/portability.py``; the LMI point used before moved in the
+4th digit). Tolerances: band edges and percentages ``rtol = 1e-3`` (their printed precision),
+margins ``rtol = 1e-4``.
 """
 
 import pytest
@@ -23,8 +25,8 @@ def headline(request):
 
 PINNED = {
     # reference: (S band [Hz], T band [Hz], PES improvement sim / exact [%], max degradation [dB])
-    "no_do": ((1.0, 1819.86), (1.0, 1819.86), 61.798, 61.983, None),
-    "conventional": ((9.8692, 5818.58), (9.8692, 5818.58), 27.841, 27.822, 15.782),
+    "no_do": ((1.0, 1830.51), (1.0, 1830.51), 61.883, 62.067, None),
+    "conventional": ((9.8706, 5818.54), (9.8706, 5818.54), 28.001, 27.982, 15.782),
 }
 
 
@@ -46,11 +48,11 @@ def test_headline_design_numbers(headline):
     _, h = headline
     assert h["stable"]
     assert (h["q_order"], h["do_order"]) == (6, 8)
-    assert_allclose(h["gamma"], 3.0920, rtol=1e-4)
+    assert_allclose(h["gamma"], 3.09210, rtol=1e-5)
     assert_allclose(h["stability_limit_hz"], 2550.80, rtol=1e-4)
-    assert_allclose(h["compensator_tau_hz"], 12864.5, rtol=1e-4)
+    assert_allclose(h["compensator_tau_hz"], 13333.75, rtol=1e-4)
     assert_allclose(h["compensator_zeta"], 1.0, rtol=1e-9)  # on the search box (the DO-loop reading)
-    assert_allclose(h["M"], 263.462, rtol=1e-4)
+    assert_allclose(h["M"], 265.007, rtol=1e-4)
     assert_allclose((h["crossover_hz"], h["gm_db"], h["pm_deg"]), (960.0, 10.1945, 42.6248), rtol=1e-4)
 
 
@@ -59,8 +61,8 @@ LOOPS = {
     "outer": (959.9996, 10.194544, 42.624818, 0.598443, 0.523184),
     "total_conventional": (1445.368, 8.323462, 38.357418, 0.488702, 0.763016),
     "do_conventional": (650.2437, 17.045528, 64.798704, 0.772198, 0.348197),
-    "total_proposed": (1563.265, 10.527239, 41.302215, 0.538528, 0.466429),
-    "do_proposed": (832.8293, 54.421567, 58.993425, 0.812363, 0.00190074),
+    "total_proposed": (1562.916, 10.629865, 41.511587, 0.541296, 0.465447),
+    "do_proposed": (832.9978, 54.472361, 59.249326, 0.815930, 0.00188965),
 }
 
 

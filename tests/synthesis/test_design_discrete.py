@@ -172,6 +172,7 @@ def test_hdd_given_discrete_models_equal_sampling_inside(hdd):
     assert_allclose(g.gamma, d.gamma, rtol=1e-9, atol=0.0)
 
 
+@pytest.mark.lmi_accuracy
 def test_hdd_lmi_route_on_request(hdd):
     m, W1, W2, out = hdd
     dt, d = out[(26.4, 0.0, "exact")]

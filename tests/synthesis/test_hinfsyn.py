@@ -88,7 +88,9 @@ class TestHDD:
         r = hdd_auto
         assert r.route == "riccati_regularized" and r.method == "auto" and not r.regular
         assert r.epsilon == 1e-5  # the first level of the sweep certified: no other level tried
-        assert [c.eps for c in r.candidates] == [1e-5]
+        # ... on the plant as given and on its balanced working realization
+        assert [c.eps for c in r.candidates] == [1e-5, 1e-5]
+        assert abs(r.gap) <= 1e-3 and r.lower_bound > 0  # the lower bound agrees: no further search
         assert [route for route, _ in r.times] == ["riccati_regularized"]
         assert math.isnan(r.time_of("lmi")) and r.time_of("riccati_regularized") > 0
 
@@ -201,7 +203,7 @@ class TestHDD:
         assert_allclose(r.level, best * 1.05, rtol=1e-4)
         assert r.verified_gamma <= r.level * (1 + H.CERT_RTOL)
         assert r.fastest_controller_pole < 1e-2 * hdd_auto.fastest_controller_pole
-        assert [c.level is None for c in r.candidates] == [True, False]
+        assert [c.level is None for c in r.candidates] == [True, True, False]
         _independent_checks(hdd[4], r)
 
     def test_sweep_all_keeps_the_least_verified_gamma(self, hdd):
@@ -374,7 +376,8 @@ def test_timeouts_are_passed_through(hdd, monkeypatch):
 
     monkeypatch.setattr(R, "riccati_hinfsyn", spy)
     hinfsyn(hdd[4], timeout=7.5)
-    assert seen == [7.5]
+    # one call per realization tried (the plant as given and its balanced working realization)
+    assert seen and set(seen) == {7.5}
 
 
 @pytest.mark.riccati

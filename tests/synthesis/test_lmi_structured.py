@@ -128,6 +128,7 @@ def test_projected_gamma_minimization_matches_clarabel(n):
     assert np.all(np.linalg.eigvalsh(X) > 0) and np.all(np.linalg.eigvalsh(Y) > 0)
 
 
+@pytest.mark.lmi_accuracy
 def test_gamma_minimization_of_the_hdd_problem(hdd_plant):
     # the singular HDD problem (D21 = 0): the stage's re-balancing re-solves reach the optimum
     # (3.0858, the regularized Riccati reference) from above
@@ -145,6 +146,7 @@ def test_structured_design_of_the_hdd_problem(hdd_plant):
 
 
 @pytest.mark.parametrize("n", [6, 12])
+@pytest.mark.lmi_accuracy
 def test_structured_synthesis_is_verified_and_matches_clarabel(n):
     G = _plant(n)
     r_s = hinfsyn_lmi(G, backend="structured")
