@@ -440,7 +440,8 @@ def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL):
 
 
 def _response_error(full: control.StateSpace, red: control.StateSpace) -> float:
-    """Largest relative error of ``red`` against ``full``: on ``check_grid`` in s, up to Nyquist in z."""
+    """Largest relative error of ``red`` against ``full``: pointwise on ``check_grid`` in s; in z up to
+    Nyquist, relative to the peak gain."""
     from .freqresp import freqresp  # freqresp balances with this module: import here
 
     dt = full.dt
@@ -458,6 +459,9 @@ def _response_error(full: control.StateSpace, red: control.StateSpace) -> float:
             return np.array([(C_ @ np.linalg.solve(zz * np.eye(n) - A_, B_))[0, 0] + D_[0, 0] for zz in z])
 
         h_full, h_red = resp(full), resp(red)
+        # relative to the peak gain, as the filter export checks: a sampled filter's zeros near the
+        # unit circle make a pointwise relative error meaningless there
+        return float(np.max(np.abs(h_full - h_red)) / max(float(np.max(np.abs(h_full))), 1e-300))
     else:
         w = check_grid(full)
         h_full, h_red = freqresp(full, w), freqresp(red, w)
@@ -472,8 +476,9 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
     (:func:`balanced_minimal`): exactly cancelling pole-zero pairs go, and the result does not
     depend on the realization ``sys`` came in. An unstable one goes through ``control.minreal``
     (slycot). Either way the reduced model is accepted only if its frequency response (in s on
-    :func:`check_grid`, in z on the unit circle up to Nyquist) agrees with ``sys``'s to ``rtol``
-    relative; otherwise ``sys`` is returned unchanged. The sample time is kept.
+    :func:`check_grid` pointwise, in z on the unit circle up to Nyquist relative to the peak gain)
+    agrees with ``sys``'s to ``rtol``; otherwise ``sys`` is returned unchanged. The sample time is
+    kept.
     """
     if not isinstance(sys, control.StateSpace):
         raise ModelError(f"minimal_realization needs a control.StateSpace, got {type(sys).__name__}")
