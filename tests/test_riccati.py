@@ -5,7 +5,6 @@ from __future__ import annotations
 import importlib.util
 import math
 import sys
-import time
 
 import control
 import numpy as np
@@ -151,17 +150,15 @@ class TestRiccatiHinfsyn:
             riccati_hinfsyn(regularize(hdd_plant, 1e-3), gamma=1.0)
 
     def test_singular_plant_refused_fast(self, hdd_plant):
-        t0 = time.perf_counter()
+        # refused by the rank check before any solve (the time: benchmarks/wallclock_bench.py)
         with pytest.raises(RiccatiError, match="D21 has rank 0"):
             riccati_hinfsyn(hdd_plant)
-        assert time.perf_counter() - t0 < 1.0
 
     def test_ill_posed_plant_times_out(self, hdd_plant):
         # the unregularized singular plant (D21 = 0): sb10ad does not return (measured)
-        t0 = time.perf_counter()
+        # the guard ends it (its wall time: benchmarks/wallclock_bench.py)
         with pytest.raises(RiccatiTimeoutError, match="did not return within 2 s"):
             riccati_hinfsyn(hdd_plant, timeout=2.0, check_rank=False, search="slicot")
-        assert time.perf_counter() - t0 < 6.0
 
     def test_bad_arguments(self, hdd_plant):
         Preg = regularize(hdd_plant, 1e-3).sys

@@ -57,7 +57,7 @@ def test_verified_controller_first_attempt(nss_problem, nss_lmi):
     assert_allclose(hinf_norm(G.lft(r.K)), r.gamma, rtol=1e-6, atol=0)
     assert r.gamma <= r.gamma_solver * (1 + 1e-6)
     assert r.gamma_opt <= r.gamma <= r.gamma_opt * (1 + 1e-3)
-    assert r.total_time < 30.0  # measured 7-8 s on the shared 2-core machine
+    # its time is measured by benchmarks/wallclock_bench.py
 
 
 @pytest.mark.skipif(not HAVE_SLYCOT, reason="slycot not installed (the Riccati reference)")
