@@ -76,7 +76,8 @@ def main(argv=None) -> int:
              f"{platform.python_version()}; load average {load0[0]:.1f} at the start, {load1[0]:.1f} at the "
              f"end; {a.repeats} runs per case, each a fresh pytest process (about 3 s of start-up "
              "included).", "",
-             "| case | what | median [s] | runs [s] | target [s] | meets target |", "|---|---|---|---|---|---|"]
+             "| case | what | median [s] | runs [s] | target [s] | meets target |",
+             "|---|---|---|---|---|---|"]
     lines += [f"| `{r['case']}` | {r['what']} | {r['median_s']} | {r['runs_s']} | {r['target_s']:g} "
               f"| {'yes' if r['meets_target'] else 'no'} |" for r in rows]
     (OUT / "wallclock.md").write_text("\n".join(lines) + "\n")
