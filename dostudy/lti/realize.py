@@ -420,14 +420,23 @@ def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL):
     """
     A, B, C = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C))
     ev = np.linalg.eigvals(A)
-    if (np.max(np.abs(ev)) >= 1.0) if discrete else (np.max(ev.real) >= 0.0):
+    # a mode this close to the stability boundary (an integrator realized to rounding) has no
+    # well-conditioned Gramian: left to the caller's other route
+    near = (np.max(np.abs(ev)) >= 1.0 - 1e-9) if discrete else (
+        np.max(ev.real) >= -1e-9 * max(1.0, float(np.max(np.abs(ev)))))
+    if near:
         return None
-    if discrete:
-        Wc = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
-        Wo = scipy.linalg.solve_discrete_lyapunov(A.T, C.T @ C)
-    else:
-        Wc = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
-        Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -C.T @ C)
+    try:
+        if discrete:
+            Wc = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
+            Wo = scipy.linalg.solve_discrete_lyapunov(A.T, C.T @ C)
+        else:
+            Wc = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+            Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -C.T @ C)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if not (np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wo))):
+        return None
     Lc, Lo = _psd_factor(Wc), _psd_factor(Wo)
     U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
     if not hsv.size or hsv[0] <= 0.0:
