@@ -36,6 +36,7 @@ from ..errors import IllPosedError, ImaginaryAxisError, ImproperModelError, Inva
 from ..validation import check_positive
 from .discrete import cayley_to_continuous
 from .freqresp import FrequencyEvaluator
+from .modulus import modulus_margin_exact
 
 __all__ = [
     "OpenLoop",
@@ -247,43 +248,6 @@ def _refine_extrema(g: Callable[[float], float], x: np.ndarray, vals: np.ndarray
             cands.append((x[i], float(vals[i])))
     best = min(cands, key=lambda c: c[1])
     return best
-
-
-#: Relative accuracy of the modulus margin ``r1 = 1 / ||S||_inf`` of a stable loop.
-MODULUS_RTOL = 1e-9
-
-
-def _sensitivity_arrays(loop: OpenLoop):
-    """``(A, B, C, D)`` of ``S = 1 / (1 + L)`` (continuous), from the loop's own representation."""
-    k = 1.0 + loop.D
-    if loop.kind == "zpk":
-        from .realize import cascade_from_roots  # realize is below freqresp: import here
-
-        n = max(len(loop.num), len(loop.den))
-        pad = lambda p: np.concatenate([np.zeros(n - len(p)), p])  # noqa: E731
-        closed = pad(loop.den) + pad(loop.num)
-        sys = cascade_from_roots(float(np.real(loop.den[0] / closed[0])) if len(loop.den) == n else 0.0,
-                                 loop.poles, np.roots(closed))
-        return (np.asarray(sys.A, float), np.asarray(sys.B, float), np.asarray(sys.C, float),
-                np.asarray(sys.D, float))
-    A, B, C = loop.balanced
-    return A - B @ C / k, B / k, -C / k, np.array([[1.0 / k]])
-
-
-def _modulus_margin_exact(loop: OpenLoop) -> tuple[float, float]:
-    """``(1 / ||S||_inf, w*)`` of a stable loop; ``(inf, nan)`` when it cannot be formed."""
-    from .hinfnorm import hinf_norm  # hinfnorm builds on this module's siblings: import here
-
-    if loop.kind != "zpk" and loop.n == 0:
-        return math.inf, math.nan
-    try:
-        A, B, C, D = _sensitivity_arrays(loop)
-        norm, w = hinf_norm(control.ss(A, B, C, D), rtol=MODULUS_RTOL, return_frequency=True)
-    except Exception:  # noqa: BLE001 - a failed norm leaves the grid value (a valid upper bound)
-        return math.inf, math.nan
-    if not (math.isfinite(norm) and norm > 0):
-        return math.inf, math.nan
-    return 1.0 / float(norm), float(w)
 
 
 @dataclass(frozen=True)
@@ -607,7 +571,7 @@ def loop_margins(
         # a grid (even refined) can step over a narrow dip of |1 + L| and then moves with the
         # loop's parameters in steps: r1 = 1 / ||S||_inf of the stable closed loop, by the
         # level-set H-infinity norm, is exact to MODULUS_RTOL and smooth in the parameters
-        r1_exact, w_exact = _modulus_margin_exact(loop)
+        r1_exact, w_exact = modulus_margin_exact(loop)
         lo, hi = loop.w_range  # a range given by the caller limits the reading
         if r1_exact < r1 and lo <= w_exact <= hi:
             r1, w_r1 = r1_exact, w_exact
