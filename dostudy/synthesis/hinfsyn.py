@@ -567,6 +567,14 @@ def _riccati_call(G, eps, fs, level, opts, route, work=None) -> Candidate:
     return _candidate(G, route, eps, fs, level, float(r.gamma), r.K, t0, opts, r)
 
 
+def _least(good: list, rtol: float) -> Candidate:
+    """The certified candidate of least verified gamma; candidates within ``rtol`` of it (the
+    bisection's resolution) count as equal and the first tried wins (the plant as given before its
+    working realization), so that rounding cannot flip the choice between two equal controllers."""
+    g_min = min(c.verified_gamma for c in good)
+    return next(c for c in good if c.verified_gamma <= g_min * (1.0 + rtol))
+
+
 def _riccati_stage(G: GeneralizedPlant, regular: bool, gamma, suboptimality, opts) -> _Stage:
     """The Riccati route of ``G``: plain on a regular problem, the verified eps sweep otherwise."""
     route = "riccati" if regular else "riccati_regularized"
@@ -601,7 +609,7 @@ def _riccati_stage(G: GeneralizedPlant, regular: bool, gamma, suboptimality, opt
             break
     good = [c for c in st.candidates if c.certified]
     if good and suboptimality is not None:
-        best = min(good, key=lambda c: c.verified_gamma)
+        best = _least(good, opts["rtol"])
         level = best.verified_gamma * (1.0 + suboptimality)
         # the central controller at that level: on the best's realization and scaling first, then on
         # the others (sb10ad's accuracy at a fixed level also depends on the realization)
@@ -618,7 +626,7 @@ def _riccati_stage(G: GeneralizedPlant, regular: bool, gamma, suboptimality, opt
                          f"{best.verified_gamma:.7g} x (1 + {suboptimality:g})) failed: {c.error}")
     st.time = time.perf_counter() - t0
     if good:
-        st.chosen = min(good, key=lambda c: c.verified_gamma)
+        st.chosen = _least(good, opts["rtol"])
     elif not st.reason:
         at = "" if gamma is None else f" at the requested level {gamma:.7g}"
         st.reason = f"no certified controller{at}: " + "; ".join(_label(c) + c.error for c in st.candidates)
