@@ -112,7 +112,7 @@ class Case:
 def hdd_case() -> Case:
     """The paper's HDD problem: eq. (12) for ``P = P_id / P_n`` with the Table 2 weights."""
     from dostudy.models import hdd_models, table2_weights
-    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+    from dostudy.synthesis import fictitious_plant, generalized_plant
 
     m = hdd_models()
     W1, W2 = table2_weights()
@@ -124,7 +124,7 @@ def hdd_noise_case() -> Case:
     """The noise-aware HDD problem: eq. (12) with the sensor-noise weight ``Wn`` (a regular problem)."""
     from dostudy.models import hdd_models, table2_weights
     from dostudy.models.weights import sensor_noise_weight
-    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+    from dostudy.synthesis import fictitious_plant, generalized_plant
 
     m = hdd_models()
     W1, W2 = table2_weights()
@@ -156,7 +156,7 @@ def hdd_discrete(dt: float, noise: bool = False):
     """
     from dostudy.models import hdd_models, table2_weights
     from dostudy.models.weights import sensor_noise_weight
-    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+    from dostudy.synthesis import fictitious_plant, generalized_plant
 
     m = hdd_models()
     W1, W2 = table2_weights()
@@ -194,7 +194,7 @@ def nss_problem(model: int = 1, dt: float | None = None):
     """
     from dostudy.models import table2_weights
     from dostudy.models.nss import nss_plants
-    from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+    from dostudy.synthesis import fictitious_plant, generalized_plant
 
     pl = nss_plants(2)
     if not 1 <= model <= len(pl.P_pert):

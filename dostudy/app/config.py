@@ -280,11 +280,16 @@ class DesignOptions:
         Whether ``Q`` itself must be stable.
     method : {"auto", "riccati", "lmi"} or None
         Discrete route of :func:`~dostudy.synthesis.hinfsyn.hinfsyn` (``None``: ``"auto"``).
+    minimal_tail_rtol : float or None
+        ``minimal_tail_rtol`` of :func:`~dostudy.do.observer.do_controller`: also remove the DO's
+        modes whose balanced-truncation bound stays within this fraction of the peak gain (cancellations
+        that rounding split; ``None``: only those below 1e-11).
     """
 
     inverse_model: str = "exact"
     stable_q: str = "prefer"
     method: str | None = None
+    minimal_tail_rtol: float | None = None
 
 
 def _sampling(t: Table) -> SamplingConfig:
@@ -311,6 +316,7 @@ def _design(t: Table) -> DesignOptions:
         t.choice("inverse_model", INVERSE_MODEL_CHOICES, "exact"),
         t.choice("stable_q", STABLE_Q_CHOICES, "prefer"),
         t.choice("method", METHODS, None) if t.has("method") else None,
+        t.number("minimal_tail_rtol", None, positive=True, below=1e-2),
     )
 
 
@@ -483,7 +489,7 @@ _ALLOWED = {
     "weights": tuple(f"{w}_{p}" for w in ("w1", "w2")
                      for p in ("cutoff_hz", "dc_db", "hf_db", "order", "num", "den")),
     "sampling": ("sample_time_s", "input_delay_s", "weight_rule", "design", "input_sample_time_s"),
-    "design": ("inverse_model", "stable_q", "method"),
+    "design": ("inverse_model", "stable_q", "method", "minimal_tail_rtol"),
     "compensator": ("mode", "alpha", "tau_bounds_hz", "zeta_bounds", "n_tau", "n_zeta", "n_starts",
                     "local_maxfev", "metric_loop", "real_poles_hz", "complex_poles"),
     "outer": ("rule", "crossover_hz", "regulator_zeta", "estimator_ratio", "estimator_zeta", "num", "den",

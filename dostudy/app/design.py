@@ -375,7 +375,8 @@ def run_pipeline(cfg: DesignConfig, progress: Callable[[str], None] | None = Non
                 else "none: P_n is bi-proper (Table 3: the compensator is optional)"
                 if types[0].biproper else "none ([compensator].mode = 'none')")
     rule = "proper" if dt > 0 else "match"
-    do = stage("disturbance observer", lambda: do_controller(q, P_n_l, compensator=comp, degree_rule=rule))
+    do = stage("disturbance observer", lambda: do_controller(q, P_n_l, compensator=comp, degree_rule=rule,
+                                                             minimal_tail_rtol=cfg.design.minimal_tail_rtol))
     comp_tf = comp.transfer_function() if isinstance(comp, CompensatorSpec) else comp
 
     def checks():

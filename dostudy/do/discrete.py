@@ -175,7 +175,7 @@ def _filter_z(
 
 def assemble_z(
     q_design_or_Q, P_n, *, name, compensator, optional_filter, degree_rule, wellposed_tol,
-    minimal_rtol, compensator_zeros,
+    minimal_rtol, compensator_zeros, minimal_tail_rtol=None,
 ):
     """The discrete branch of :func:`~dostudy.do.observer.do_controller` (module docstring).
 
@@ -267,7 +267,7 @@ def assemble_z(
         C_full = control.series(Q_shift, _realize_z(F, dt))
         row = row_realization([np.polymul(nf, n_y), -np.polymul(nf, n_u)], np.polymul(df, den))
         block = _with_dt(diagonal_balance(control.series(_with_dt(row, dt), Q_shift)), dt)
-    C_DO = minimal_realization(C_full, minimal_rtol)  # dt kept
+    C_DO = minimal_realization(C_full, minimal_rtol, tail_rtol=minimal_tail_rtol)  # dt kept
     if C_DO.nstates < C_full.nstates:
         notes.append(f"removed {C_full.nstates - C_DO.nstates} cancelling mode(s)")
     design = tuple(

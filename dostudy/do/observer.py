@@ -27,7 +27,7 @@ from ..lti.realize import (
     check_grid,
     companion_realization,
     diagonal_balance,
-    minimal_if_exact,
+    minimal_realization,
     realize,
     row_realization,
     ss_relative_degree,
@@ -44,6 +44,7 @@ __all__ = [
     "DisturbanceObserver",
     "do_controller",
     "realized_fictitious_plant",
+
 ]
 
 
@@ -223,6 +224,7 @@ def do_controller(
     wellposed_tol: float = WELLPOSED_TOL,
     minimal_rtol: float = 1e-8,
     compensator_zeros: str = "infinity",
+    minimal_tail_rtol: float | None = None,
 ) -> DisturbanceObserver:
     """Assemble the DO controller of Table 3 (eqs. 14, 18, 21), in ``s`` or in ``z``.
 
@@ -251,9 +253,15 @@ def do_controller(
     wellposed_tol : float
         ``|1 - Q(inf)|`` at or below this raises :class:`IllPosedError`.
     minimal_rtol : float
-        Exactly cancelling modes are removed (``control.minreal``) only if the frequency
-        response is unchanged to this relative tolerance; otherwise the series realization is
-        kept.
+        Cancelling modes are removed (:func:`~dostudy.lti.realize.minimal_realization`) only if
+        the frequency response is unchanged to this relative tolerance (in s pointwise, in z
+        relative to the peak gain); otherwise the series realization is kept.
+    minimal_tail_rtol : float, optional
+        Also remove the smallest balanced modes while the balanced-truncation bound stays within
+        this fraction of the largest Hankel value (``tail_rtol`` of
+        :func:`~dostudy.lti.realize.minimal_realization`). For a DO whose exact cancellations the
+        rounding of the synthesis splits to Hankel values near 1e-9 (the NSS DO: its order was 26
+        or 27 with the BLAS kernel); ``None`` (default) removes only what is below ``HSV_RTOL``.
 
     name : str
         Label of the DO (``"proposed"`` by default).
@@ -309,6 +317,7 @@ def do_controller(
             degree_rule=degree_rule,
             wellposed_tol=wellposed_tol,
             minimal_rtol=minimal_rtol,
+            minimal_tail_rtol=minimal_tail_rtol,
             compensator_zeros=compensator_zeros,
         )
         return DisturbanceObserver(parts=DOParts(**parts), **fields)
@@ -379,7 +388,7 @@ def do_controller(
     else:
         F_ss = companion_realization(F)
         C_full = control.series(Q_shift, F_ss)
-    C_DO = minimal_if_exact(C_full, minimal_rtol)
+    C_DO = minimal_realization(C_full, minimal_rtol, tail_rtol=minimal_tail_rtol)
     if C_DO.nstates < C_full.nstates:
         notes.append(f"removed {C_full.nstates - C_DO.nstates} cancelling mode(s)")
 

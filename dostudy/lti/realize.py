@@ -409,16 +409,25 @@ def _psd_factor(M: np.ndarray) -> np.ndarray:
     return V * np.sqrt(np.clip(w, 0.0, None))
 
 
-def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL):
+def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL, tail_rtol: float | None = None):
     """Square-root balanced realization of a stable model without its modes of negligible Hankel value.
 
     Returns ``(A_r, B_r, C_r, hsv)``: the balanced realization of the states whose Hankel singular
-    values exceed ``hsv_rtol`` times the largest, and all the Hankel singular values. The balanced
+    values exceed ``hsv_rtol`` times the largest, and all the Hankel singular values. With
+    ``tail_rtol``, the smallest states are removed as long as twice the sum of their Hankel values
+    stays within ``tail_rtol`` times the largest: the balanced-truncation bound then guarantees
+    ``||G - G_r||_inf <= tail_rtol * sigma_1 <= tail_rtol * ||G||_inf`` (a cut that does not sit on
+    one Hankel value near a threshold, but on the whole tail). The balanced
     form is unique up to the signs of its states (for distinct values), so two realizations of one
     model give the same reduced model to rounding: what makes the export and the margins of a
     filter the same on every machine. ``None`` if the model is not stable (no Gramians).
     """
     A, B, C = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C))
+    # the Gramians of a badly scaled realization lose the small Hankel values to rounding (a sampled
+    # DO's 3.0e-8 came out as 0 and its mode was dropped: 1e-5 pointwise error at 50 Hz); a diagonal
+    # similarity first keeps them. Osborne's, of [A, B; C, 0]: balancing A alone scaled a nearly
+    # decoupled state of a matched-z DO by 1e17 and wrecked its Gramians
+    A, B, C, _ = osborne_balance(A, B, C)
     ev = np.linalg.eigvals(A)
     # a mode this close to the stability boundary (an integrator realized to rounding) has no
     # well-conditioned Gramian: left to the caller's other route
@@ -442,6 +451,9 @@ def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL):
     if not hsv.size or hsv[0] <= 0.0:
         return None
     r = int(np.sum(hsv > hsv_rtol * hsv[0]))
+    if tail_rtol is not None:
+        tail = 2.0 * np.cumsum(hsv[::-1])[::-1]  # tail[k] = 2 * sum(hsv[k:])
+        r = min(r, int(np.sum(tail > tail_rtol * hsv[0])))
     inv_sqrt = 1.0 / np.sqrt(hsv[:r])
     T = (Lc @ Vt[:r].T) * inv_sqrt
     Ti = (U[:, :r].T @ Lo.T) * inv_sqrt[:, None]
@@ -469,7 +481,8 @@ def _response_error(full: control.StateSpace, red: control.StateSpace) -> float:
 
         h_full, h_red = resp(full), resp(red)
         # relative to the peak gain, as the filter export checks: a sampled filter's zeros near the
-        # unit circle make a pointwise relative error meaningless there
+        # unit circle make a pointwise relative error meaningless there (an exact cancellation of a
+        # matched-z DO: 3.6e-4 pointwise, 4.7e-10 of the peak)
         return float(np.max(np.abs(h_full - h_red)) / max(float(np.max(np.abs(h_full))), 1e-300))
     else:
         w = check_grid(full)
@@ -477,8 +490,8 @@ def _response_error(full: control.StateSpace, red: control.StateSpace) -> float:
     return float(np.max(np.abs(h_full - h_red) / np.maximum(np.abs(h_full), 1e-300)))
 
 
-def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float = HSV_RTOL
-                        ) -> control.StateSpace:
+def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float = HSV_RTOL,
+                        tail_rtol: float | None = None) -> control.StateSpace:
     """A minimal realization of ``sys`` (continuous or discrete) when it reproduces ``sys`` to ``rtol``.
 
     A stable model gets the balanced realization without its negligible Hankel modes
@@ -488,6 +501,16 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
     :func:`check_grid` pointwise, in z on the unit circle up to Nyquist relative to the peak gain)
     agrees with ``sys``'s to ``rtol``; otherwise ``sys`` is returned unchanged. The sample time is
     kept.
+
+    ``tail_rtol`` (a stable model only) also removes the smallest modes as long as the
+    balanced-truncation bound (:func:`balanced_minimal`) stays within ``tail_rtol`` of the largest
+    Hankel value, and the reduced model is then accepted at ``max(rtol, tail_rtol)``. Why: a
+    design can carry pole-zero pairs that cancel in exact arithmetic but that the
+    rounding of an upstream synthesis splits, differently under each BLAS kernel; their Hankel
+    values land anywhere from 1e-16 to 1e-8 of the largest (the NSS DO: 6.9e-10 on one kernel,
+    1.0e-8 on another), and one threshold among them makes the order of the same model differ
+    between machines. The bound is relative to the peak gain: where a loop needs the model
+    pointwise at low gain (a DO in front of a high-gain plant), leave it ``None``.
     """
     if not isinstance(sys, control.StateSpace):
         raise ModelError(f"minimal_realization needs a control.StateSpace, got {type(sys).__name__}")
@@ -496,7 +519,7 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
     dt = sys.dt
     discrete = dt not in (0, None)
     D = np.atleast_2d(np.asarray(sys.D, dtype=float))
-    bal = balanced_minimal(sys.A, sys.B, sys.C, discrete=discrete, hsv_rtol=hsv_rtol)
+    bal = balanced_minimal(sys.A, sys.B, sys.C, discrete=discrete, hsv_rtol=hsv_rtol, tail_rtol=tail_rtol)
     if bal is not None:
         Ar, Br, Cr, _ = bal
         if Ar.shape[0] == sys.nstates:
@@ -510,7 +533,8 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
         red = control.ss(red.A, red.B, red.C, red.D, dt)
     if red.nstates == sys.nstates:
         return sys
-    return red if _response_error(sys, red) <= rtol else sys
+    accept = rtol if tail_rtol is None else max(rtol, tail_rtol)
+    return red if _response_error(sys, red) <= accept else sys
 
 
 def minimal_if_exact(sys: control.StateSpace, rtol: float) -> control.StateSpace:

@@ -146,7 +146,7 @@ def fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> control.
     Examples
     --------
     >>> from dostudy.models import hdd_models
-    >>> from dostudy.synthesis.plant import fictitious_plant
+    >>> from dostudy.synthesis import fictitious_plant
     >>> m = hdd_models()
     >>> P = fictitious_plant(m.P_id, m.P_n)  # P_id = P_n P_r, so P = P_r (eq. 26)
     >>> P.nstates, round(float(abs(P(0))), 6)
@@ -198,7 +198,7 @@ def factor_fictitious_plant(P_id, P_n, *, cancel_rtol: float = CANCEL_RTOL) -> F
     Examples
     --------
     >>> from dostudy.models import hdd_models
-    >>> from dostudy.synthesis.plant import fictitious_plant
+    >>> from dostudy.synthesis import fictitious_plant
     >>> m = hdd_models()
     >>> P = fictitious_plant(m.P_id, m.P_n)  # P_id = P_n P_r, so P = P_r (eq. 26)
     >>> P.nstates, round(float(abs(P(0))), 6)

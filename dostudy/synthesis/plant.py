@@ -426,7 +426,7 @@ def generalized_plant(P, W1, W2, *, Wn=None) -> GeneralizedPlant:
     Examples
     --------
     >>> from dostudy.models import hdd_models, table2_weights
-    >>> from dostudy.synthesis.plant import fictitious_plant, generalized_plant
+    >>> from dostudy.synthesis import fictitious_plant, generalized_plant
     >>> m = hdd_models()
     >>> W1, W2 = table2_weights()
     >>> G = generalized_plant(fictitious_plant(m.P_id, m.P_n), W1, W2)

@@ -162,3 +162,46 @@ def test_companion_realization_static_strictly_proper_and_improper():
                     control.tf([1.0, 1.0], [1.0, 0.0, 0.0]), w=np.geomspace(1e-2, 1e2, 30), rtol=1e-10)
     with pytest.raises(ImproperModelError, match="relative degree -1"):
         companion_realization(control.tf([1.0, 0.0, 0.0], [1.0, 1.0]))
+
+
+@pytest.mark.parametrize("split", [0.0, 1e-11, 1e-10, 1e-9])
+def test_discrete_order_does_not_depend_on_how_rounding_splits_a_cancellation(split):
+    """A sampled DO carries pole-zero pairs that cancel in exact arithmetic; the rounding of the
+    upstream synthesis splits them by amounts that differ with the BLAS kernel, and their Hankel
+    values land anywhere from 1e-16 to 1e-8 of the largest (the NSS DO: 6.9e-10 on one kernel, 1.0e-8
+    on another). With ``tail_rtol`` the order does not follow: the cut is the balanced-truncation
+    bound over the whole tail, not one Hankel threshold (the 1e-11 threshold alone, the default,
+    keeps a pair split by 1e-10 or more: order 3 instead of 2)."""
+    from dostudy.lti.realize import minimal_realization
+
+    dt = 1e-4
+
+    def canonical(num, den):  # controllable canonical form, built by hand (no cancellation on the way)
+        num, den = np.asarray(num, float) / den[0], np.asarray(den, float) / den[0]
+        n = len(den) - 1
+        num = np.concatenate([np.zeros(n + 1 - len(num)), num])
+        A = np.zeros((n, n))
+        A[0, :] = -den[1:]
+        A[1:, :-1] = np.eye(n - 1)
+        B = np.zeros((n, 1))
+        B[0, 0] = 1.0
+        return control.ss(A, B, (num[1:] - num[0] * den[1:])[None, :], [[num[0]]], dt)
+
+    core = canonical([0.3, 0.1], [1.0, -1.2, 0.5])  # poles inside |z| < 1
+    a = 0.6
+
+    def with_pair(delta):  # a pole at z = a against a zero at a + delta
+        return control.series(canonical([1.0, -(a + delta)], [1.0, -a]), core)
+
+    full = with_pair(split)
+    assert full.nstates == 3
+    red = minimal_realization(full, 1e-9, tail_rtol=1e-7)
+    assert red.nstates == 2
+    # the default removes only what is below the Hankel threshold: exact to rounding
+    assert minimal_realization(full, 1e-9).nstates == (2 if split <= 1e-11 else 3)
+    w = np.linspace(1.0, np.pi / dt, 200)
+    h_full = np.array([complex(full(np.exp(1j * x * dt))) for x in w])
+    h_red = np.array([complex(red(np.exp(1j * x * dt))) for x in w])
+    assert np.max(np.abs(h_full - h_red)) <= 1e-7 * np.max(np.abs(h_full))
+    # a genuine mode is kept: the same pair split by 1e-3 is a dynamic of its own, not rounding
+    assert minimal_realization(with_pair(1e-3), 1e-9, tail_rtol=1e-7).nstates == 3

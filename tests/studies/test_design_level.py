@@ -30,7 +30,10 @@ def test_paper_level_q_fails_the_rule_for_the_stated_reasons(paper):
     assert paper.q_hf_gain_db > CONFIG.q_rolloff_max_db
     assert paper.cdo_excess_db > CONFIG.cdo_excess_max_db
     assert any("|Q|" in r for r in paper.reasons) and any("C_DO exceeds" in r for r in paper.reasons)
-    assert abs(paper.q_inf) > 1.0  # Q(inf) = -1.88: not a low-pass filter
+    # the study's paper-level Q is the central (Riccati) controller: strictly proper, yet |Q| stays
+    # at 0 dB far above 1 MHz (its roll-off lies in the GHz range): not a low-pass filter in any band
+    # a servo sees (the LMI point of the same level had Q(inf) = -1.88)
+    assert paper.q_inf == 0.0 and paper.q_hf_gain_db > -1.0
 
 
 def test_chosen_level_is_the_first_that_passes(chosen):

@@ -13,6 +13,7 @@ from dostudy.errors import InvalidParameterError
 from dostudy.lti import loop_margins
 from dostudy.studies import hdd
 from dostudy.studies.hdd import CONFIG, StudyConfig
+from dostudy.studies.hdd.pipeline import EQUAL_R1_CAP
 
 
 # ---------------------------------------------------------------- bands
@@ -146,7 +147,15 @@ def test_study_numbers_come_from_the_config(study):
     assert study.interpretation.baseline_rule == "equal_r1"
     assert study.conventional.design_value("bandwidth_hz") == study.baseline_bandwidth_hz
     lm = hdd.loop_metrics(study).set_index("loop")
-    assert_allclose(lm.loc["total_conventional", "r1"], lm.loc["total_proposed", "r1"], rtol=1e-6)
+    r1_none, r1_prop = lm.loc["outer", "r1"], lm.loc["total_proposed", "r1"]
+    if r1_prop >= EQUAL_R1_CAP * r1_none:
+        # out of reach (a conventional DO only lowers r1): the baseline keeps EQUAL_R1_CAP of no DO's
+        # r1, and says so
+        assert "above what any conventional DO reaches" in study.baseline_note
+        assert_allclose(lm.loc["total_conventional", "r1"], EQUAL_R1_CAP * r1_none, rtol=1e-6)
+    else:
+        assert study.baseline_note == ""
+        assert_allclose(lm.loc["total_conventional", "r1"], r1_prop, rtol=1e-6)
     w1 = hdd.build_study(baseline_rule="w1_cutoff")
     assert w1.baseline_bandwidth_hz == CONFIG.w1_cutoff_hz
     (tau, zeta), = study.compensator.spec.complex_poles
@@ -238,12 +247,13 @@ def test_fig9_rms_matches_the_analytic_steady_state(study, hold, within):
     # Figure 9's u_Pin RMS over t >= 50 ms within 0.1 % of the exact steady state; the
     # zero-order hold misses it by 1-2 % (the feedthrough d -> u_Pin is not delayed, the
     # dynamic path is).  y has no feedthrough, so both holds must reach its steady state; the
-    # equal-r1 conventional loop has a slow pole (about -12 rad/s) whose transient is still
-    # 0.4 % of y's RMS at 50-100 ms, so y is checked on a 0.5 s run, after 0.45 s.
+    # equal-r1 conventional loop (138 Hz) has a slow pole (about -7.3 rad/s) whose transient is
+    # still visible in y at 50-100 ms, so y is checked on a 1 s run, after 0.9 s (e^-6.6).
     tr = hdd.fig9_time_responses(study, hold=hold)
-    long = hdd.fig9_time_responses(study, hold=hold, duration_s=0.5)
+    t_settle = 0.9
+    long = hdd.fig9_time_responses(study, hold=hold, duration_s=1.0)
     t_long = long["t_s"].to_numpy()
-    settled = t_long >= 0.45
+    settled = t_long >= t_settle
     t = tr["t_s"].to_numpy()
     keep = t >= 0.05
     for name, cl in study.loops.items():
@@ -254,7 +264,7 @@ def test_fig9_rms_matches_the_analytic_steady_state(study, hold, within):
             assert err <= 1e-3, (hold, name, err)
         else:
             assert err > 5e-3, (hold, name, err)
-        assert cl.spectral_abscissa * 0.45 < -5.0, name  # the slowest mode has decayed by e^-5
+        assert cl.spectral_abscissa * t_settle < -5.0, name  # the slowest mode has decayed by e^-5
         y_sim = np.sqrt(np.mean(long[f"y_{name}"].to_numpy()[settled] ** 2))
         y_ref = np.sqrt(np.mean(_steady_state(cl.transfer("y"), t_long)[settled] ** 2))
         assert abs(y_sim / y_ref - 1) <= 1e-3, (hold, name)

@@ -103,7 +103,9 @@ def test_theorem1_property_independently(seed, mt, stable, mismatch):
         P_id = P_n * P_r
     W1, W2 = _weights_for()
     try:
-        d = design_q(P_id, P_n, W1, W2)
+        # Theorem 1 concerns P = P_id P_n^-1 of every model type, also the unstable one a
+        # non-minimum-phase P_n gives with the exact inverse (design_q refuses that DO by default)
+        d = design_q(P_id, P_n, W1, W2, allow_unstable_inverse=True)
     except SynthesisError as exc:
         # only a mismatched unstable model may be numerically nearly singular (unstable poles and
         # zeros of P close together); every such case is counted and shown, none passes silently

@@ -48,6 +48,12 @@ class NSSDOConfig:
         stabilizing solution); the delay is now appended after the all-pass plant.
     synthesis_method : str
         ``"riccati"``: the certified sb10dd route (0.6 s per design); the LMI route is not needed.
+    minimal_tail_rtol : float
+        ``minimal_tail_rtol`` of :func:`~dostudy.do.observer.do_controller` (1e-7 of the peak gain):
+        the proposed DO's exact cancellations come out of sb10dd split by rounding, to Hankel values
+        between 1e-10 and 1e-8 of the largest depending on the BLAS kernel, and with only the 1e-11
+        threshold its order was 26 on one kernel and 27 on another (24 on both with this bound; the
+        next Hankel value, 6.5e-7, is kept).
     nominal_with_notch : bool
         ``False``: the DO's nominal model is ``P_n`` (90 Hz mode) behind the ZOH at ``Ts`` with
         ``Td``, *without* the notch chain (the notch chain's lightly damped zeros would become
@@ -93,6 +99,7 @@ class NSSDOConfig:
     w2_order: int = 2
     inverse_model: str = "allpass"
     synthesis_method: str = "riccati"
+    minimal_tail_rtol: float = 1e-7
     nominal_with_notch: bool = False
     conventional_family: str = "binomial"
     conventional_order: int = 2
@@ -111,7 +118,7 @@ class NSSDOConfig:
         for nm in ("w1_M_db", "w1_A_db", "w2_M_db", "w2_A_db"):
             check_finite(nm, getattr(self, nm))
         for nm in ("w1_bandwidth_hz", "w2_bandwidth_hz", "r1_rtol", "robust_w1_bandwidth_hz",
-                   "robust_w1_scale"):
+                   "robust_w1_scale", "minimal_tail_rtol"):
             check_positive(nm, getattr(self, nm))
         if check_int("robust_max_halvings", self.robust_max_halvings) < 0:
             raise InvalidParameterError(f"robust_max_halvings must be >= 0, got {self.robust_max_halvings!r}")

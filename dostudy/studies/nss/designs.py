@@ -246,7 +246,7 @@ def proposed_design(version: int = 2, *, model: str = "P_n", config: NSSDOConfig
     G = do_plant(pl, pl.P_f)
     Pn = nominal_do_model(pl, model, with_notch=config.nominal_with_notch)
     qd = design_q(G, Pn, W1, W2, inverse_model=config.inverse_model, method=config.synthesis_method)
-    do = do_controller(qd, Pn)
+    do = do_controller(qd, Pn, minimal_tail_rtol=config.minimal_tail_rtol)
     C_DO = control.ss(do.C_DO)
     nm = name if name is not None else ("proposed" if model == "P_n" else "proposed_pf")
     info = {"gamma": float(qd.gamma), "objective_gamma": float(qd.objective_gamma),
@@ -264,7 +264,7 @@ def _conventional_do(pl: NSSPlants, bandwidth_hz: float, config: NSSDOConfig) ->
     f = min(bandwidth_hz, 0.45 / ts)
     Qz = control.sample_system(Qc, ts, "tustin", prewarp_frequency=2 * math.pi * f)
     return do_controller(Qz, nominal_do_model(pl, "P_n", with_notch=config.nominal_with_notch),
-                         name="conventional")
+                         name="conventional", minimal_tail_rtol=config.minimal_tail_rtol)
 
 
 def conventional_design(version: int = 2, *, bandwidth_hz: float, config: NSSDOConfig = NSS_DO_CONFIG
