@@ -259,9 +259,9 @@ def do_controller(
     minimal_tail_rtol : float, optional
         Also remove the smallest balanced modes while the balanced-truncation bound stays within
         this fraction of the largest Hankel value (``tail_rtol`` of
-        :func:`~dostudy.lti.realize.minimal_realization`). For a DO whose exact cancellations the
-        rounding of the synthesis splits to Hankel values near 1e-9 (the NSS DO: its order was 26
-        or 27 with the BLAS kernel); ``None`` (default) removes only what is below ``HSV_RTOL``.
+        :func:`~dostudy.lti.realize.minimal_realization`). For a DO whose smallest Hankel values
+        the rounding of the synthesis does not reproduce (the NSS DO: 26 or 29 states with the BLAS
+        kernel); ``None`` (default) removes only what is below ``HSV_RTOL``.
 
     name : str
         Label of the DO (``"proposed"`` by default).

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import tomllib
 
 import control
 import numpy as np
@@ -67,7 +68,9 @@ def direct():
     W1 = sp_weight(M_db=0.0, A_db=-40.0, wb_hz=200.0, n=2)
     W2 = sp_weight(M_db=-40.0, A_db=0.0, wb_hz=5000.0, n=2)
     q = design_q(Pid_d, Pn_d, W1, W2, dt=ts, inverse_model="allpass", weight_frequencies_hz=(200.0, 5000.0))
-    do = do_controller(q, Pn_d, degree_rule="proper")
+    # the example's [design] minimal_tail_rtol (the DO's irreproducible Hankel tail is removed)
+    tail = tomllib.loads(NSS.read_text())["design"]["minimal_tail_rtol"]
+    do = do_controller(q, Pn_d, degree_rule="proper", minimal_tail_rtol=tail)
     ks = {"no_do": pid, "with_do": control.parallel(control.ss(pid), do.C_DO)}
     cases = {k: case(v) for k, v in ks.items()}
     evals = {k: evaluate_cases(2, slow_controller=v, fast_controller=notches, revolutions=REVOLUTIONS,

@@ -49,11 +49,14 @@ class NSSDOConfig:
     synthesis_method : str
         ``"riccati"``: the certified sb10dd route (0.6 s per design); the LMI route is not needed.
     minimal_tail_rtol : float
-        ``minimal_tail_rtol`` of :func:`~dostudy.do.observer.do_controller` (1e-7 of the peak gain):
-        the proposed DO's exact cancellations come out of sb10dd split by rounding, to Hankel values
-        between 1e-10 and 1e-8 of the largest depending on the BLAS kernel, and with only the 1e-11
-        threshold its order was 26 on one kernel and 27 on another (24 on both with this bound; the
-        next Hankel value, 6.5e-7, is kept).
+        ``minimal_tail_rtol`` of :func:`~dostudy.do.observer.do_controller` (2e-5 of the peak
+        gain): the proposed DO's Hankel values below ~1e-5 of the largest are not reproducible
+        (they come out of sb10dd 2-5x apart under two BLAS kernels, e.g. 7.1e-7, 3.2e-7, ... against
+        1.0e-6, 6.3e-7, ... for the ``P_f`` model), and a cut among them gave the same DO 26 states
+        on one kernel and 29 on another. The balanced-truncation bound at 2e-5 removes that whole
+        tail (22 states on both, for ``P_n``, ``P_f`` and the notch variant); the next Hankel
+        value, 9.0e-5, keeps a factor 9 of margin. The realized loop is checked afterwards as
+        before (Theorem 1 on ``C_DO G``).
     nominal_with_notch : bool
         ``False``: the DO's nominal model is ``P_n`` (90 Hz mode) behind the ZOH at ``Ts`` with
         ``Td``, *without* the notch chain (the notch chain's lightly damped zeros would become
@@ -99,7 +102,7 @@ class NSSDOConfig:
     w2_order: int = 2
     inverse_model: str = "allpass"
     synthesis_method: str = "riccati"
-    minimal_tail_rtol: float = 1e-7
+    minimal_tail_rtol: float = 2e-5
     nominal_with_notch: bool = False
     conventional_family: str = "binomial"
     conventional_order: int = 2
