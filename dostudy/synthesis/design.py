@@ -24,7 +24,7 @@ from ..lti.sampling import zoh_with_delay
 from ..models.classify import classify, mirrored_model
 from ..models.weights import WEIGHT_RULES, discretize_weight
 from ..validation import check_finite, check_positive
-from .fictitious import CANCEL_RTOL, factor_fictitious_plant, refuse_unstable_inverse
+from .fictitious import CANCEL_RTOL, factor_fictitious_plant, refuse_fragile_pairs, refuse_unstable_inverse
 from .hinfsyn import METHODS, SynthesisResult, hinfsyn
 from .lmi import HinfSynResult, hinfsyn_lmi, make_options
 from .plant import GeneralizedPlant, generalized_plant
@@ -416,6 +416,7 @@ def design_q(
     nominal = mirrored_model(P_n) if inverse_model == "allpass" else P_n
     factored = factor_fictitious_plant(P_id, nominal, cancel_rtol=cancel_rtol)
     P = factored.P
+    refuse_fragile_pairs(P)
     G = generalized_plant(P, W1, W2)
     G_design = G if sensor_noise is None else generalized_plant(P, W1, W2, Wn=sensor_noise)
     if method in (None, "lmi"):
@@ -527,6 +528,7 @@ def _design_q_discrete(P_id, P_n, W1, W2, *, cancel_rtol, stable_q, inverse_mode
         nominal = Pn_d if inverse_model == "exact" else mirrored_model(Pn_d)
         factored = factor_fictitious_plant(Pid_d, nominal, cancel_rtol=cancel_rtol)
         P, cancellations = factored.P, factored.cancellations
+    refuse_fragile_pairs(P)
     W1d = _discrete_weight("W1", W1, dt, freqs[0], weight_rule)
     W2d = _discrete_weight("W2", W2, dt, freqs[1], weight_rule)
     Wnd = None if sensor_noise is None else _discrete_weight("sensor_noise", sensor_noise, dt, freqs[2],

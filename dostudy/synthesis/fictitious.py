@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ..errors import ImproperModelError, InvalidParameterError, UnstableInverseError
+from ..errors import ImproperModelError, InvalidParameterError, NotStabilizableError, UnstableInverseError
 from ..lti.convert import as_siso_tf, tf_coefficients
 from ..lti.realize import cascade_from_roots
 from ..models.classify import classify
@@ -25,7 +25,9 @@ __all__ = [
     "fictitious_plant",
     "factor_fictitious_plant",
     "refuse_unstable_inverse",
+    "refuse_fragile_pairs",
     "CANCEL_RTOL",
+    "FRAGILE_PAIR_RTOL",
     "EXACT_CANCEL_RTOL",
 ]
 
@@ -36,6 +38,13 @@ CANCEL_RTOL = 1e-6
 #: residual of at most this fraction of ``sum |a_i| |x|^i`` (rounding). A pair that is merely
 #: close (e.g. ZOH zeros of ``P_id,d`` and ``P_n,d``, 3e-7 apart) is kept.
 EXACT_CANCEL_RTOL = 1e-10
+
+#: An unstable pole of ``P`` with a zero closer than this (relative) is refused by
+#: :func:`refuse_fragile_pairs`: a Q that stabilizes it has almost no margin (an NMP ``P_n,d`` with
+#: the exact inverse: its outside zero becomes a pole of ``P`` 3.9e-6 from a ZOH zero of ``P_id,d``;
+#: the certified Q gave |z| = 0.992 on the design plant and 1.018 on the same ratio built otherwise).
+FRAGILE_PAIR_RTOL = 1e-4
+
 
 @dataclass(frozen=True)
 class Cancellation:
@@ -261,3 +270,32 @@ def refuse_unstable_inverse(P_n) -> None:
         "not internally stable; use inverse_model='allpass' (the all-pass based inverse of eq. 16, which "
         "the realized DO uses), or allow_unstable_inverse=True to study the exact-inverse design anyway"
     )
+
+
+def refuse_fragile_pairs(P, rtol: float = FRAGILE_PAIR_RTOL) -> None:
+    """Raise :class:`~dostudy.errors.NotStabilizableError` when ``P`` has an unstable (or marginal)
+    pole with a zero within ``rtol`` of it (relative).
+
+    Such a pair is all but a cancelled unstable mode: the pole is nearly unobservable, and a Q that
+    stabilizes it does so with a loop that a relative change of ``P`` far below any model error
+    (1e-9) destabilizes. Theorem 1 would hold on the design plant and fail on the plant. The
+    message names the all-pass based inverse (the usual cause: the exact inverse of a
+    non-minimum-phase ``P_n,d``, whose outside zero ZOH does not share with ``P_id,d``).
+    """
+    discrete = P.dt not in (0, None)
+    poles = np.atleast_1d(np.asarray(P.poles(), dtype=complex))
+    zeros = np.atleast_1d(np.asarray(P.zeros(), dtype=complex))
+    if not (poles.size and zeros.size):
+        return
+    for p in poles:
+        if _is_stable_root(p, discrete):
+            continue
+        dist = float(np.min(np.abs(zeros - p)))
+        if dist <= rtol * max(abs(p), 1e-300):
+            raise NotStabilizableError(
+                f"P = P_id P_n^-1 has an unstable pole at {p.real:.8g}{p.imag:+.3g}j with a zero "
+                f"{dist / abs(p):.1e} (relative) away: the mode is all but cancelled, and a Q that "
+                "stabilizes it keeps no margin (a relative change of P far below any model error "
+                "would destabilize the loop); use inverse_model='allpass', or give P_id and P_n that "
+                "share the root exactly"
+            )

@@ -114,3 +114,22 @@ def test_the_exact_inverse_of_a_non_minimum_phase_model_is_refused(sampled):
     # the all-pass based inverse is accepted
     qd = design_q(P_id, P_n, W1, W2, inverse_model="allpass", **kw)
     assert qd.theorem1.stable
+
+
+@pytest.mark.parametrize("gap, refused", [(3.8e-6, True), (5e-5, True), (1e-2, False)])
+def test_an_unstable_pole_all_but_cancelled_by_a_zero_is_refused(gap, refused):
+    """An unstable pole of P with a zero at a relative ``gap`` is a nearly unobservable unstable
+    mode. The discrete property test found one (NMP P_n,d, exact inverse: pole 1.0151185, zero
+    3.8e-6 away): the certified Q gave |z| = 0.992 on the design plant and 1.018 on the same ratio
+    built otherwise. Such a P is refused; a pair 1 % apart is an ordinary unstable plant."""
+    from dostudy.synthesis.fictitious import refuse_fragile_pairs
+
+    p = 1.0151185
+    P = control.tf(np.poly([p * (1 + gap), 0.3]), np.poly([p, 0.5, 0.2]), 0.01)
+    if refused:
+        with pytest.raises(NotStabilizableError, match="inverse_model='allpass'"):
+            refuse_fragile_pairs(P)
+    else:
+        refuse_fragile_pairs(P)  # no error
+    # a stable pair that close is an ordinary near-cancellation: never refused
+    refuse_fragile_pairs(control.tf(np.poly([0.9 * (1 + gap), 0.3]), np.poly([0.9, 0.5, 0.2]), 0.01))

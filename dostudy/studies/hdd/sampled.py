@@ -85,6 +85,12 @@ OUTER_RULE = "Tustin prewarped at the outer crossover"
 #: The synthesis route of the direct design (``design_q(method=...)``).
 DIRECT_METHOD = "riccati"
 
+#: Hankel threshold of the minimal C_DO (relative to the largest; the reduction is accepted only
+#: if the response is unchanged to 1e-9 of the peak): an exactly cancelling mode of a sampled C_DO
+#: comes out of the Gramians at 0 on one BLAS kernel and at 2.3e-11 on another (50 kHz, no delay,
+#: ``direct_allpass``), so the library's 1e-11 kept it on one machine only.
+CDO_HSV_RTOL = 1e-9
+
 #: The design levels of the Q filter (as in the continuous study: the paper's problem, or the
 #: study's realizable noise-aware level).
 DESIGN_LEVELS = ("realizable", "paper")
@@ -260,7 +266,7 @@ def _db(x: float) -> float:
 
 def _judge(st: SampledSetup, route: str, level: str, C_DO, qd, gamma) -> SampledDesign:
     # minimal and balanced when its response is unchanged to 1e-9 (exact cancellations only)
-    C_DO = minimal_realization(C_DO, 1e-9)
+    C_DO = minimal_realization(C_DO, 1e-9, hsv_rtol=CDO_HSV_RTOL)
     # the parallel wiring (the study's default): u = -(C + C_DO) y, one total controller
     loop = servo_loop(st.P_id, control.parallel(st.C, C_DO))
     nm = nyquist_metrics(loop.L_total)

@@ -218,7 +218,10 @@ def test_nominal_with_or_without_notch_changes_only_the_realization():
     eff = nominal_choice_effect(2)
     a, b = eff["without_notch"], eff["with_notch"]
     assert (a["nominal_order"], b["nominal_order"]) == (3, 11)
-    assert b["cdo_order"] > a["cdo_order"]
+    # the notch chain's extra states (38 against 30 before the reduction) weigh less than the
+    # study's Hankel-tail bound (NSSDOConfig.minimal_tail_rtol): both reduced C_DO are the same size
+    assert b["cdo_order"] == a["cdo_order"]
+    assert_allclose(b["cdo_pole_radius"], a["cdo_pole_radius"], rtol=1e-6)
     assert_allclose(a["gamma"], b["gamma"], rtol=1e-6)
     assert_allclose(a["r1"], b["r1"], rtol=1e-5)
 
