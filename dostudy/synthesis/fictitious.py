@@ -36,8 +36,12 @@ CANCEL_RTOL = 1e-6
 #: Largest relative backward error at which an *unstable* (or marginal) pole-zero pair of
 #: ``P_id P_n^-1`` counts as one shared root: each root, put into the other polynomial, leaves a
 #: residual of at most this fraction of ``sum |a_i| |x|^i`` (rounding). A pair that is merely
-#: close (e.g. ZOH zeros of ``P_id,d`` and ``P_n,d``, 3e-7 apart) is kept.
-EXACT_CANCEL_RTOL = 1e-10
+#: close (e.g. ZOH zeros of ``P_id,d`` and ``P_n,d``, 3e-7 apart) is kept. In z every root of a
+#: finely sampled model sits near ``z = 1``, where a distinct root can leave a small residual: a
+#: ZOH zero with a half-sample delay 5.4e-8 from the mapped non-minimum-phase zero of ``P_n,d`` left
+#: 8.1e-11 (and was cancelled at the former 1e-10), while the poles ``e^{pT}`` the two ZOHs share
+#: leave 6e-14 to 1.7e-13.
+EXACT_CANCEL_RTOL = 1e-12
 
 #: An unstable pole of ``P`` with a zero closer than this (relative) is refused by
 #: :func:`refuse_fragile_pairs`: a Q that stabilizes it has almost no margin (an NMP ``P_n,d`` with
