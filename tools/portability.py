@@ -106,9 +106,13 @@ def main(argv=None) -> int:
         if a.notebooks or both:
             print(f"==> [{name}] nbval against the committed outputs", flush=True)
             targets = [f"notebooks/{n}" for n in a.only] if a.only else ["notebooks/"]
-            r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--nbval",
-                                *targets, "--nbval-sanitize-with", "tools/nbval_sanitize.cfg"],
-                               cwd=ROOT, env=kernel_env(k), check=False)
+            # the recordings of a run under another kernel go to a scratch folder: the book's
+            # recordings (and the tests that read them back) stay those of the default run
+            with tempfile.TemporaryDirectory() as rec_dir:
+                env = dict(kernel_env(k), DOSTUDY_RECORDINGS_DIR=rec_dir)
+                r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--nbval",
+                                    *targets, "--nbval-sanitize-with", "tools/nbval_sanitize.cfg"],
+                                   cwd=ROOT, env=env, check=False)
             if r.returncode != 0:
                 failures.append(f"{name}: nbval exit {r.returncode}")
     for f in failures:
