@@ -370,7 +370,9 @@ def design_q(
         ``inverse_model="exact"`` with a non-minimum-phase ``P_n`` (the message names
         ``inverse_model="allpass"``).
     NotStabilizableError, InfeasibleError, SolverInaccurateError, ReconstructionError
-        From the synthesis.
+        From the synthesis; ``NotStabilizableError`` also before it, when ``P`` has an unstable
+        pole with a zero within ``FRAGILE_PAIR_RTOL`` of it (a mode all but cancelled: see
+        :func:`~dostudy.synthesis.fictitious.refuse_fragile_pairs`).
     VerificationError
         The synthesis result failed verification, or the loop of Theorem 1 is unstable.
 
