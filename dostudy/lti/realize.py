@@ -50,6 +50,10 @@ __all__ = [
 #: near 1e-16 of the largest; a genuine mode of the study's filters is above 1e-9).
 HSV_RTOL = 1e-11
 
+#: A reduction whose response differs by at most this (relative, as :func:`minimal_realization`
+#: measures it) removed only exact cancellations.
+EXACT_REDUCTION_RTOL = 1e-12
+
 #: The named realization forms of :func:`realize`.
 REALIZATION_FORMS = ("cascade", "companion")
 
@@ -409,7 +413,8 @@ def _psd_factor(M: np.ndarray) -> np.ndarray:
     return V * np.sqrt(np.clip(w, 0.0, None))
 
 
-def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL, tail_rtol: float | None = None):
+def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL, tail_rtol: float | None = None,
+                     exact_scaling: bool = False):
     """Square-root balanced realization of a stable model without its modes of negligible Hankel value.
 
     Returns ``(A_r, B_r, C_r, hsv)``: the balanced realization of the states whose Hankel singular
@@ -427,7 +432,13 @@ def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL, tai
     # DO's 3.0e-8 came out as 0 and its mode was dropped: 1e-5 pointwise error at 50 Hz); a diagonal
     # similarity first keeps them. Osborne's, of [A, B; C, 0]: balancing A alone scaled a nearly
     # decoupled state of a matched-z DO by 1e17 and wrecked its Gramians
-    A, B, C, _ = osborne_balance(A, B, C)
+    if exact_scaling:
+        # the same scaling rounded to powers of 2: an exact similarity (unrounded, it turned the
+        # Hankel value 0 of an exact cancellation into 8e-7 of the largest; see minimal_realization)
+        t = 2.0 ** np.round(np.log2(osborne_balance(A, B, C)[3]))
+        A, B, C = (1.0 / t)[:, None] * A * t[None, :], B / t[:, None], C * t[None, :]
+    else:
+        A, B, C, _ = osborne_balance(A, B, C)
     ev = np.linalg.eigvals(A)
     # a mode this close to the stability boundary (an integrator realized to rounding) has no
     # well-conditioned Gramian: left to the caller's other route
@@ -520,6 +531,16 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
     discrete = dt not in (0, None)
     D = np.atleast_2d(np.asarray(sys.D, dtype=float))
     bal = balanced_minimal(sys.A, sys.B, sys.C, discrete=discrete, hsv_rtol=hsv_rtol, tail_rtol=tail_rtol)
+    # the Gramians' small Hankel values carry errors of ~sqrt(eps) in one scaling and not in the
+    # other: an exact cancellation (the response unchanged to EXACT_REDUCTION_RTOL) found with the
+    # exact power-of-2 scaling wins over the plain Osborne scaling
+    exact = balanced_minimal(sys.A, sys.B, sys.C, discrete=discrete, hsv_rtol=hsv_rtol, tail_rtol=tail_rtol,
+                             exact_scaling=True)
+    if exact is not None and (bal is None or exact[0].shape[0] < bal[0].shape[0]):
+        Ae, Be, Ce, _ = exact
+        cand = control.ss(Ae, Be, Ce, D, dt) if Ae.size else control.ss([], [], [], D, dt)
+        if _response_error(sys, cand) <= min(rtol, EXACT_REDUCTION_RTOL):
+            return cand
     if bal is not None:
         Ar, Br, Cr, _ = bal
         if Ar.shape[0] == sys.nstates:

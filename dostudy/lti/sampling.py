@@ -224,7 +224,7 @@ def zoh_with_delay(sys, dt: float, delay: float = 0.0) -> control.StateSpace:
 
     >>> import control
     >>> G = control.ss2tf(zoh_with_delay(control.tf([1.0], [1.0, 0.0]), 1.0, 0.5))
-    >>> [round(float(c), 12) for c in G.num[0][0]], [round(float(c), 12) for c in G.den[0][0]]
+    >>> [round(float(c), 12) + 0.0 for c in G.num[0][0]], [round(float(c), 12) + 0.0 for c in G.den[0][0]]
     ([0.5, 0.5], [1.0, -1.0, 0.0])
     """
     A, B, C, D = _continuous_arrays(sys)
