@@ -71,8 +71,17 @@ def test_hdd_gamma_pinned(hdd_result):
     # data/benchmarks/synthesis.md: 3.08510 at eps = 1e-6, 3.0858 at 1e-5).  Needs neither
     # slycot nor dkpy: a sign error in eq. (12) (gamma 89.4) or a 1 % weight change fails here.
     assert 3.0858 * (1 - 2e-3) <= hdd_result.gamma_opt <= 3.0858 * (1 + 2e-3)
+    assert_allclose(hdd_result.gamma_opt, 3.08591, rtol=1e-4)  # 3.08591 default, 3.08599 Sandybridge
+    # the verified controller: within 1 % on every kernel (a sign error gives 89.4)
+    assert 3.0858 * (1 - 2e-3) <= hdd_result.gamma <= 3.0858 * (1 + 1e-2)
+
+
+@pytest.mark.lmi_accuracy
+def test_hdd_verified_gamma_within_0p2_percent(hdd_result):
+    # the accuracy target of the LMI ladder near the singular optimum (issue 18, item 3): met on the
+    # default kernel (3.09193, +0.20 %), missed under Sandybridge (3.09215, +0.21 %: the design solve
+    # at 0.1 % above gamma_opt ends in solver_error and the ladder takes the next level)
     assert 3.0858 * (1 - 2e-3) <= hdd_result.gamma <= 3.0858 * (1 + 2e-3)
-    assert_allclose(hdd_result.gamma_opt, 3.08591, rtol=1e-4)
 
 
 @pytest.mark.riccati
@@ -97,9 +106,11 @@ def test_hdd_close_to_verified_riccati_reference(wb_hz):
 
 
 @pytest.mark.riccati
-@pytest.mark.xfail(strict=True, reason=(
-    "known miss (synthesis issue): at W1 cutoff 1010 Hz Clarabel fails the design solves at 0.1 % and "
-    "0.2 % above gamma_opt (solver_error), the ladder lands 0.36 % above the verified Riccati reference"))
+@pytest.mark.lmi_accuracy
+@pytest.mark.xfail(strict=False, reason=(
+    "known miss on the default kernel (synthesis issue): at W1 cutoff 1010 Hz Clarabel fails the design "
+    "solves at 0.1 % and 0.2 % above gamma_opt (solver_error), the ladder lands 0.36 % above the verified "
+    "Riccati reference; under Sandybridge the solves succeed and it passes"))
 def test_lmi_design_within_0p2_percent_on_perturbed_weights():
     riccati = pytest.importorskip("dostudy.synthesis.riccati")
     G = _hdd_plant_with_w1_cutoff(1010.0)

@@ -43,7 +43,8 @@ def test_lmi_rejects_a_corrupted_reconstruction(hdd_plant, monkeypatch):
 
 
 def test_lmi_rejects_a_slightly_worse_controller(hdd_plant, hdd_lmi, monkeypatch):
-    # a 20 % gain error keeps the loop stable but raises the norm above the design bound
+    # a 20 % gain error: near gamma_opt it raises the norm above the design bound, at 0.8 % above
+    # it destabilizes the loop; either way no level may pass
     real = ladder_module.reconstruct
 
     def detuned(S, solution, G):
@@ -51,8 +52,10 @@ def test_lmi_rejects_a_slightly_worse_controller(hdd_plant, hdd_lmi, monkeypatch
         return dataclasses.replace(rec, K=_scaled(rec.K, 1.2))
 
     monkeypatch.setattr(ladder_module, "reconstruct", detuned)
-    with pytest.raises(VerificationError):
-        hinfsyn_lmi(hdd_plant, options=LmiOptions(max_suboptimality=1e-3))
+    # a ladder of four levels (0.1 % .. 0.8 %): the first may end in solver_error on one kernel
+    # (Sandybridge), the last one solves on every kernel, so the last failure is the verification's
+    with pytest.raises(VerificationError, match="no verified controller"):
+        hinfsyn_lmi(hdd_plant, options=LmiOptions(max_suboptimality=1e-2))
 
 
 def test_verify_rejects_a_bound_below_the_achieved_norm(hdd_plant, hdd_lmi):
@@ -63,10 +66,23 @@ def test_verify_rejects_a_bound_below_the_achieved_norm(hdd_plant, hdd_lmi):
         verify(hdd_plant, hdd_lmi.K, hdd_lmi.gamma * (1 - 1e-6), opts)
 
 
+def _with_unstable_mode(K: control.StateSpace, rate: float) -> control.StateSpace:
+    """``K`` with one more state, ``x' = rate x`` (rate > 0), that no input reaches: the closed
+    loop of any plant keeps that eigenvalue (whatever LMI point ``K`` is)."""
+    n, nu, ny = K.nstates, K.noutputs, K.ninputs
+    A = np.block([[np.asarray(K.A), np.zeros((n, 1))], [np.zeros((1, n)), np.array([[rate]])]])
+    B = np.vstack([np.asarray(K.B), np.zeros((1, ny))])
+    C = np.hstack([np.asarray(K.C), np.ones((nu, 1))])
+    return control.ss(A, B, C, np.asarray(K.D))
+
+
 def test_verify_rejects_a_destabilizing_controller(hdd_plant, hdd_lmi):
+    # a sign-flipped controller destabilized the loop on the default kernel only (under Sandybridge
+    # the flipped LMI point gave a stable loop of norm 197): the unstable mode is built in instead
     opts = LmiOptions().resolve(hdd_plant)
+    assert verify(hdd_plant, hdd_lmi.K, hdd_lmi.gamma, opts).passed
     with pytest.raises(VerificationError, match="not Hurwitz"):
-        verify(hdd_plant, _scaled(hdd_lmi.K, -1.0), hdd_lmi.gamma, opts)
+        verify(hdd_plant, _with_unstable_mode(hdd_lmi.K, 1.0), hdd_lmi.gamma, opts)
 
 
 def test_design_q_rejects_a_failed_theorem1_check(monkeypatch):
