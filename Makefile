@@ -9,7 +9,7 @@ export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
 .PHONY: book test env lint bench clean study viewer book-html book-check nbval mutate portability \
-	nbval-second-kernel lmi-accuracy
+	nbval-second-kernel lmi-accuracy mutate-newest
 
 JB := $(VENV)/bin/jupyter-book
 CHROMIUM := /usr/bin/chromium
@@ -71,10 +71,14 @@ bench: $(STAMP)
 # (default: all mutants; K = every K-th mutant of each file; 'GLOB=K,...' per file, see
 # benchmarks/mutation_summary.py), MUTANTS='dostudy.lti.*' narrows it to a glob of mutant names.
 # Only mutants without a result are run (delete mutants/ for a fresh run). The summary goes to
-# data/benchmarks/mutation.{csv,md}; survivor notes: benchmarks/mutation_notes.toml.
+# data/benchmarks/$(MUTATE_STEM).{csv,md}; survivor notes: benchmarks/mutation_notes.toml.
+# `make mutate-newest`: the sample of the modules added since the first summary (its own
+# summary, data/benchmarks/mutation_newest.{csv,md}).
 MUTATE_SAMPLE ?= 1
 MUTATE_OFFSET ?= 0
 MUTANTS ?=
+MUTATE_STEM ?= mutation
+NEWEST_SAMPLE := dostudy/synthesis/hinfsyn.py=120,dostudy/synthesis/riccati*.py=120,dostudy/synthesis/lmi/discrete.py=120,dostudy/synthesis/lmi/ipm.py=120,dostudy/lti/discrete.py=80,dostudy/lti/sampling.py=80,dostudy/io/export.py=80,dostudy/studies/nss/*=240,dostudy/app/*=240
 MUTATE_SUMMARY = $(PY) benchmarks/mutation_summary.py
 mutate: $(STAMP)
 	$(MUTATE_SUMMARY) generate
@@ -86,7 +90,11 @@ mutate: $(STAMP)
 	  wall="--wall-seconds $$(( $$(date +%s) - start ))"; \
 	else echo "==> every sampled mutant has a result"; fi; \
 	$(MUTATE_SUMMARY) summary --sample '$(MUTATE_SAMPLE)' --offset $(MUTATE_OFFSET) --only '$(MUTANTS)' $$wall \
-	  --command "make mutate MUTATE_SAMPLE='$(MUTATE_SAMPLE)' MUTATE_OFFSET=$(MUTATE_OFFSET) MUTANTS='$(MUTANTS)'"
+	  --stem $(MUTATE_STEM) \
+	  --command "make mutate MUTATE_SAMPLE='$(MUTATE_SAMPLE)' MUTATE_OFFSET=$(MUTATE_OFFSET) MUTANTS='$(MUTANTS)' MUTATE_STEM=$(MUTATE_STEM)"
+
+mutate-newest: $(STAMP)
+	@$(MAKE) --no-print-directory mutate MUTATE_SAMPLE='$(NEWEST_SAMPLE)' MUTATE_STEM=mutation_newest
 
 # Run the study, then render it: env -> notebooks (in _toc.yml order, in place, writing
 # book/recordings/*.rrd) -> staged Rerun viewer -> jupyter-book build with zero warnings.

@@ -181,7 +181,11 @@ def _pct(x: float) -> str:
     return "-" if math.isnan(x) else f"{100 * x:.1f} %"
 
 
-def summarize(spec: str, offset: int, only: str, command: str, wall_seconds: float | None) -> None:
+def summarize(spec: str, offset: int, only: str, command: str, wall_seconds: float | None,
+              stem: str = "mutation") -> None:
+    """Write ``data/benchmarks/{stem}.{csv,md}`` for the sampled files (``stem`` other than
+    ``mutation`` keeps a separate sample's summary, its report text under ``report_{stem}`` of the
+    notes file, beside the first one)."""
     from importlib.metadata import version
 
     import mutmut  # noqa: F401 (the version below is mutmut's)
@@ -229,7 +233,7 @@ def summarize(spec: str, offset: int, only: str, command: str, wall_seconds: flo
     rows.append(make_row("total (core)", files))
 
     OUT.mkdir(parents=True, exist_ok=True)
-    with open(OUT / "mutation.csv", "w", newline="") as f:
+    with open(OUT / f"{stem}.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore", lineterminator="\n")
         w.writeheader()
         for r in rows:
@@ -273,8 +277,9 @@ def summarize(spec: str, offset: int, only: str, command: str, wall_seconds: flo
         *(md_row(r) for r in rows),
         "",
     ]
-    if notes_doc.get("report"):
-        lines += [notes_doc["report"].rstrip(), ""]
+    report = notes_doc.get("report" if stem == "mutation" else f"report_{stem}")
+    if report:
+        lines += [report.rstrip(), ""]
     lines += [
         "## Surviving mutants of the sample",
         "",
@@ -311,8 +316,8 @@ def summarize(spec: str, offset: int, only: str, command: str, wall_seconds: flo
     at = lines.index("## Surviving mutants of the sample") + 7
     by_class = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
     lines.insert(at, f"{len(listed)} mutants: {by_class}.\n")
-    (OUT / "mutation.md").write_text("\n".join(lines))
-    print(f"wrote {OUT / 'mutation.csv'} and {OUT / 'mutation.md'}")
+    (OUT / f"{stem}.md").write_text("\n".join(lines))
+    print(f"wrote {OUT / f'{stem}.csv'} and {OUT / f'{stem}.md'}")
     print(md_row(rows[-1]))
 
 
@@ -326,13 +331,14 @@ def main(argv=None) -> None:
     ap.add_argument("--pending", action="store_true", help="`sample`: only mutants without a result")
     ap.add_argument("--command", default="make mutate")
     ap.add_argument("--wall-seconds", type=float, default=None)
+    ap.add_argument("--stem", default="mutation", help="`summary`: write data/benchmarks/STEM.{csv,md}")
     a = ap.parse_args(argv)
     if a.action == "generate":
         generate()
     elif a.action == "sample":
         print("\n".join(sample_arguments(a.spec or "1", a.offset, a.only, a.pending)))
     else:
-        summarize(a.sample, a.offset, a.only, a.command, a.wall_seconds)
+        summarize(a.sample, a.offset, a.only, a.command, a.wall_seconds, a.stem)
 
 
 if __name__ == "__main__":
