@@ -35,8 +35,7 @@ from .errors import InvalidParameterError, ModelError, SimulationError
 from .lti.convert import as_ss
 from .lti.realize import diagonal_balance
 from .lti.sampling import hold_exponentials
-from .lti.sections import cascade_sections
-from .lti.sections import unit_circle_response as _dfreq  # the evaluator's home is lti.sections
+from .lti.sections import cascade_sections, unit_circle_response
 from .validation import check_positive
 
 __all__ = [
@@ -309,7 +308,7 @@ def make_filter(
     if method == "loop" or n == 0:
         return DiscreteFilter("loop", fs, dsys, (), float(Dd[0, 0]) if n == 0 else 0.0, 0.0, None, x0_gain)
     z = _check_points(n)
-    ref = _dfreq(Ad, Bd, Cd, Dd, z)
+    ref = unit_circle_response(Ad, Bd, Cd, Dd, z)
     scale = max(float(np.max(np.abs(ref))), abs(Dd[0, 0]), 1e-300)
     if method == "schur":
         form, form_u = _schur_form(Ad, Bd, Cd, Dd)

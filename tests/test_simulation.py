@@ -12,6 +12,7 @@ from numpy.testing import assert_allclose
 from dostudy import simulation
 from dostudy.do import conventional_do
 from dostudy.errors import InvalidParameterError, ModelError
+from dostudy.lti.sections import unit_circle_response
 from dostudy.models import hdd_models
 from dostudy.servo import outer_loop, servo_loop
 from dostudy.studies.hdd import CONFIG, welch_psd
@@ -94,7 +95,7 @@ def test_sinusoid_steady_state_gain():
     (y,) = simulation.simulate(G, np.sin(2 * math.pi * f0 * t), FS).values()
     d = simulation.discretize(control.ss(G), FS)
     z = np.exp(2j * math.pi * f0 / FS)
-    h = simulation._dfreq(*(np.asarray(x, dtype=float) for x in (d.A, d.B, d.C, d.D)), np.array([z]))[0]
+    h = unit_circle_response(*(np.asarray(x, dtype=float) for x in (d.A, d.B, d.C, d.D)), np.array([z]))[0]
     tail = y[-int(FS / f0) * 10 :]
     assert_allclose(np.max(np.abs(tail)), abs(h), rtol=2e-3, atol=0)
 
@@ -104,8 +105,8 @@ def test_discretize_zoh_matches_control_c2d():
     ours = simulation.discretize(G, FS)
     ref = control.c2d(G, 1 / FS, method="zoh")
     z = np.exp(2j * math.pi * np.array([1.0, 50.0, 900.0]) / FS)
-    h1 = simulation._dfreq(*(np.asarray(x, dtype=float) for x in (ours.A, ours.B, ours.C, ours.D)), z)
-    h2 = simulation._dfreq(*(np.asarray(x, dtype=float) for x in (ref.A, ref.B, ref.C, ref.D)), z)
+    h1 = unit_circle_response(*(np.asarray(x, dtype=float) for x in (ours.A, ours.B, ours.C, ours.D)), z)
+    h2 = unit_circle_response(*(np.asarray(x, dtype=float) for x in (ref.A, ref.B, ref.C, ref.D)), z)
     assert_allclose(h1, h2, rtol=1e-10, atol=1e-14)
 
 

@@ -45,7 +45,6 @@ import control
 import numpy as np
 
 from ..do.compensator import CompensatorSpec
-from ..do.discrete import z_response
 from ..do.metric import CompensatorOptimum, NyquistMetrics, nyquist_metrics, optimize_compensator
 from ..do.observer import DisturbanceObserver, do_controller
 from ..errors import DostudyError, ModelError
@@ -208,13 +207,6 @@ class Stages:
         self.timings.append((name, dt))
         self.progress(f"{name} done in {dt:.2f} s (total {time.perf_counter() - self.start:.2f} s)")
         return out
-
-
-def _response(sys, w: np.ndarray) -> np.ndarray:
-    """``sys(j w)`` or, discrete, ``sys(e^{j w dt})`` at ``w`` [rad/s]."""
-    if getattr(sys, "dt", 0) not in (0, None):
-        return z_response(sys, w)
-    return freqresp(sys, w)
 
 
 def _margins(L, dt: float) -> tuple[NyquistMetrics, float, float]:
@@ -394,8 +386,8 @@ def run_pipeline(cfg: DesignConfig, progress: Callable[[str], None] | None = Non
     def responses():
         f = _grid(cfg, dt)
         w = 2 * math.pi * f
-        hP, hC, hD = _response(P_id_l, w), _response(C, w), _response(do.C_DO, w)
-        return f, {"Q": _response(q.Q, w), "C_DO": hD, "C": hC,
+        hP, hC, hD = freqresp(P_id_l, w), freqresp(C, w), freqresp(do.C_DO, w)
+        return f, {"Q": freqresp(q.Q, w), "C_DO": hD, "C": hC,
                    "S_no_do": 1.0 / (1.0 + hP * hC), "S_with_do": 1.0 / (1.0 + hP * (hC + hD))}
 
     f, resp = stage("frequency responses", responses)

@@ -36,15 +36,15 @@ import control
 import numpy as np
 
 from ..errors import IllPosedError, ImproperModelError, InvalidParameterError, ModelError, TimeBaseError
-from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients
+from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients, time_base
+from ..lti.freqresp import freqresp
 from ..lti.realize import companion_realization, diagonal_balance, minimal_realization, row_realization
-from ..lti.sections import unit_circle_response
 from ..models.classify import ModelType, classify
 from ..synthesis.loop_shift import shifted_q_polynomials
 from .compensator import CompensatorSpec
 from .inverse import allpass_inverse, inverse_row_polynomials
 
-__all__ = ["TABLE3_Z", "time_base", "check_time_bases", "z_response", "unit_circle_grid"]
+__all__ = ["TABLE3_Z", "check_time_bases", "unit_circle_grid"]
 
 #: Table 3 in ``z``: the delay ``z^-d`` makes the DO causal, so ``C_comp1`` is optional in every row.
 TABLE3_Z: dict[ModelType, tuple[str, str]] = {
@@ -56,22 +56,6 @@ TABLE3_Z: dict[ModelType, tuple[str, str]] = {
         "C_comp1(z)",
     ),
 }
-
-
-def time_base(sys) -> float:
-    """Sample time [s] of an LTI model, ``0.0`` for continuous time (and for a plain number).
-
-    Raises
-    ------
-    InvalidParameterError
-        ``dt=True`` (python-control's unspecified sample time): the DO needs it in seconds.
-    """
-    dt = getattr(sys, "dt", 0)
-    if dt is None or (dt is not True and dt == 0):
-        return 0.0
-    if dt is True:
-        raise InvalidParameterError("a model has an unspecified sample time (dt=True); give dt in seconds")
-    return float(dt)
 
 
 def _describe(dt: float) -> str:
@@ -104,16 +88,6 @@ def unit_circle_grid(dt: float, n: int = 400) -> np.ndarray:
     """Frequencies [rad/s] from ``1e-5`` of the Nyquist frequency ``pi/dt`` up to it (log-spaced)."""
     nyq = math.pi / dt
     return np.geomspace(1e-5 * nyq, nyq, n)
-
-
-def z_response(sys, w) -> np.ndarray:
-    """``sys(e^{j w dt})`` of a SISO discrete model at ``w`` [rad/s] (state space: linear solves)."""
-    dt = time_base(sys)
-    z = np.exp(1j * np.asarray(w, dtype=float).ravel() * dt)
-    if isinstance(sys, control.StateSpace):
-        return unit_circle_response(*ss_matrices(sys), z)
-    num, den = tf_coefficients(sys)
-    return np.polyval(num, z) / np.polyval(den, z)
 
 
 def _with_dt(sys: control.StateSpace, dt: float) -> control.StateSpace:
@@ -198,8 +172,8 @@ def assemble_z(
     if given_shift is not None:
         check_time_bases(P_n=P_n, Q_shifted=given_shift)
         w = unit_circle_grid(dt)
-        h_own = z_response(Q_shift, w)
-        h_given = z_response(given_shift, w)
+        h_own = freqresp(Q_shift, w)
+        h_given = freqresp(given_shift, w)
         # relative to the peak below 1e-9 of it: a Tustin Q vanishes at z = -1 (Nyquist)
         floor = max(1e-9 * float(np.max(np.abs(h_own))), 1e-300)
         err = np.max(np.abs(h_own - h_given) / np.maximum(np.abs(h_own), floor))

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError, ModelError, NotSISOError
 
-__all__ = ["as_siso_tf", "tf_coefficients", "relative_degree", "as_ss", "ss_matrices"]
+__all__ = ["as_siso_tf", "tf_coefficients", "relative_degree", "as_ss", "ss_matrices", "time_base"]
 
 
 def _trim(p: np.ndarray) -> np.ndarray:
@@ -225,3 +225,25 @@ def finite_ss_matrices(sys, name: str = "sys") -> tuple[np.ndarray, np.ndarray, 
         if not np.all(np.isfinite(M)):
             raise InvalidParameterError(f"{name}.{nm} contains NaN or inf; give finite coefficients")
     return arrs
+
+
+def time_base(sys) -> float:
+    """Sample time [s] of an LTI model, ``0.0`` for continuous time (and for a plain number).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``dt=True`` (python-control's unspecified sample time): give the sample time in seconds.
+
+    Examples
+    --------
+    >>> import control
+    >>> time_base(control.tf([1.0], [1.0, 1.0])), time_base(control.tf([1.0], [1.0, -0.5], 1e-3))
+    (0.0, 0.001)
+    """
+    dt = getattr(sys, "dt", 0)
+    if dt is None or (dt is not True and dt == 0):
+        return 0.0
+    if dt is True:
+        raise InvalidParameterError("a model has an unspecified sample time (dt=True); give dt in seconds")
+    return float(dt)

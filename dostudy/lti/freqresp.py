@@ -1,10 +1,12 @@
-"""The one frequency-response evaluator of dostudy, and the continuous phase.
+"""The one frequency-response evaluator of dostudy, in s and in z, and the continuous phase.
 
 :class:`FrequencyEvaluator` evaluates a SISO model on the imaginary axis, ``L(j w)`` with
 ``w`` in [rad/s]: a state-space model by one linear solve ``(j w I - A) x = B`` per frequency
 after a diagonal balance of ``A`` (no eigendecomposition: accurate for defective ``A``), a
 transfer function in product (zero-pole) form.  :func:`freqresp` is the same for a single
-call.  Layers above convert [Hz] to [rad/s] with ``w = 2 pi f`` before calling it.
+call, and for a discrete model (sample time ``dt`` [s]) evaluates it on the unit circle,
+``L(e^{j w dt})``, with the same ``w`` [rad/s].  Layers above convert [Hz] to [rad/s] with
+``w = 2 pi f`` before calling it.
 """
 
 from __future__ import annotations
@@ -14,9 +16,10 @@ import math
 import control
 import numpy as np
 
-from ..errors import InvalidParameterError
-from .convert import as_siso_tf, tf_coefficients
+from ..errors import InvalidParameterError, NotSISOError
+from .convert import as_siso_tf, ss_matrices, tf_coefficients, time_base
 from .realize import balance_arrays
+from .sections import unit_circle_response
 
 __all__ = ["FrequencyEvaluator", "freqresp", "phase_deg"]
 
@@ -118,22 +121,40 @@ class FrequencyEvaluator:
 
 
 def freqresp(sys, w) -> np.ndarray:
-    """Complex frequency response ``sys(j w)`` of a SISO continuous-time model, ``w`` [rad/s].
+    """Complex frequency response of a SISO model at ``w`` [rad/s]: ``sys(j w)`` in continuous
+    time, ``sys(e^{j w dt})`` for a discrete model of sample time ``dt`` [s].
 
-    Returns an array of the shape of ``w``.
+    Returns an array of the shape of ``w``. A discrete state-space model is evaluated by one
+    linear solve ``(z I - A) x = B`` per point, a discrete transfer function from its
+    coefficients.
 
     Raises
     ------
     NotSISOError, ModelError, InvalidParameterError
-        From :func:`dostudy.lti.convert.as_siso_tf`.
+        From :func:`dostudy.lti.convert.as_siso_tf`; ``dt=True`` (no sample time in seconds).
 
     Examples
     --------
     >>> import control, numpy as np
     >>> np.round(abs(freqresp(control.tf([1.0], [1.0, 1.0]), np.array([0.0, 1.0]))), 4)
     array([1.    , 0.7071])
+    >>> # z / (z - 0.5) at w = 0 and at the Nyquist frequency pi/dt
+    >>> np.round(freqresp(control.tf([1.0, 0.0], [1.0, -0.5], 0.1), np.array([0.0, np.pi / 0.1])).real, 4)
+    array([2.    , 0.6667])
     """
     w_arr = np.asarray(w, dtype=float)
+    dt = time_base(sys)
+    if dt > 0.0:
+        if sys.ninputs != 1 or sys.noutputs != 1:
+            raise NotSISOError(
+                f"freqresp needs a SISO model, got {sys.noutputs} outputs x {sys.ninputs} inputs")
+        z = np.exp(1j * w_arr.ravel() * dt)
+        if isinstance(sys, control.StateSpace):
+            h = unit_circle_response(*ss_matrices(sys), z)
+        else:
+            num, den = tf_coefficients(sys)
+            h = np.polyval(num, z) / np.polyval(den, z)
+        return h.reshape(w_arr.shape)
     return FrequencyEvaluator(sys)(w_arr.ravel()).reshape(w_arr.shape)
 
 

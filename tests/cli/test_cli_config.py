@@ -22,7 +22,6 @@ from scipy import signal
 from dostudy.app.config import ConfigError, load_config
 from dostudy.app.run import EXIT_CONFIG_ERROR, EXIT_DESIGN_FAILURE, EXIT_OK, run_design
 from dostudy.do import CompensatorSpec, do_controller
-from dostudy.do.discrete import z_response
 from dostudy.io.export import read_json
 from dostudy.lti.freqresp import freqresp
 from dostudy.models import hdd_models, table2_weights
@@ -314,7 +313,7 @@ def test_continuous_design_with_a_rate_exports_the_tustin_c_do(tmp_path):
     f = read_json(tmp_path / "out" / "cdo.json")
     w = np.geomspace(1.0, 0.999 * np.pi / 1e-5, 400)
     _, h = signal.sosfreqz(f.sos, worN=w * 1e-5)
-    ref = z_response(ref_d, w)
+    ref = freqresp(ref_d, w)
     assert_allclose(h, ref, rtol=0, atol=1e-8 * np.max(np.abs(ref)))
 
 

@@ -20,7 +20,6 @@ from scipy import signal
 
 from dostudy.app.config import load_config
 from dostudy.do import do_controller
-from dostudy.do.discrete import z_response
 from dostudy.do.metric import nyquist_metrics
 from dostudy.io.export import read_json
 from dostudy.io.recording import read_recording
@@ -146,7 +145,7 @@ def test_sampled_export_reproduces_the_c_do(sampled, direct_sampled):
     assert_allclose(f.sample_time_s, DT, rtol=0, atol=0)
     w = np.geomspace(1.0, 0.999 * np.pi / DT, 500)  # [rad/s]
     _, h = signal.sosfreqz(f.sos, worN=w * DT)
-    ref = z_response(do.C_DO, w)
+    ref = freqresp(do.C_DO, w)
     assert_allclose(h, ref, rtol=0, atol=1e-8 * np.max(np.abs(ref)))
     header = (out / "hdd_c_do_26k4.h").read_text()
     assert f"#define HDD_C_DO_26K4_N_SECTIONS {f.sos.shape[0]}" in header
@@ -158,8 +157,8 @@ def test_sampled_recording_holds_the_responses(sampled, direct_sampled):
     rec = read_recording(out / "design.rrd")
     f = np.geomspace(1.0, 0.999 * 0.5 / DT, 600)  # the documented default grid of a discrete design
     w = 2 * np.pi * f
-    assert_allclose(rec["filters/C_DO/magnitude_db"].values, 20 * np.log10(np.abs(z_response(do.C_DO, w))),
+    assert_allclose(rec["filters/C_DO/magnitude_db"].values, 20 * np.log10(np.abs(freqresp(do.C_DO, w))),
                     rtol=0, atol=1e-9)
-    L = z_response(Pid_d, w) * (z_response(C, w) + z_response(do.C_DO, w))
+    L = freqresp(Pid_d, w) * (freqresp(C, w) + freqresp(do.C_DO, w))
     assert_allclose(rec["sensitivity/u_Pin_over_d/proposed_do/magnitude_db"].values,
                     -20 * np.log10(np.abs(1 + L)), rtol=0, atol=1e-9)

@@ -28,8 +28,8 @@ from dostudy.app.config import load_config
 from dostudy.app.design import run_pipeline
 from dostudy.app.multirate import lifted_plant
 from dostudy.do import do_controller
-from dostudy.do.discrete import z_response
 from dostudy.io.export import read_json
+from dostudy.lti.freqresp import freqresp
 from dostudy.lti.sampling import zoh_with_delay
 from dostudy.models.nss import nss_plants
 from dostudy.models.weights import sp_weight
@@ -135,7 +135,7 @@ def test_nss_export_reproduces_the_c_do(nss_run, direct):
     assert_allclose(f.sample_time_s, ts, rtol=1e-15)
     w = np.geomspace(2 * math.pi, 0.999 * math.pi / ts, 400)  # [rad/s]
     _, h = signal.sosfreqz(f.sos, worN=w * ts)
-    ref = z_response(do.C_DO, w)
+    ref = freqresp(do.C_DO, w)
     assert_allclose(h, ref, rtol=0, atol=1e-5 * np.max(np.abs(ref)))
 
 

@@ -15,7 +15,6 @@ import pytest
 from numpy.testing import assert_allclose
 
 from dostudy.do import CompensatorSpec, allpass_inverse, do_controller
-from dostudy.do.discrete import z_response
 from dostudy.errors import (
     IllPosedError,
     ImaginaryAxisError,
@@ -23,6 +22,7 @@ from dostudy.errors import (
     TimeBaseError,
     UnitCircleError,
 )
+from dostudy.lti.freqresp import freqresp
 from dostudy.lti.sampling import zoh_with_delay
 from dostudy.models import ModelType, classify, hdd_models
 
@@ -42,7 +42,7 @@ def hdd_zoh(fraction: float) -> control.StateSpace:
 
 
 def zr(sys, w=W):
-    return z_response(sys, w)
+    return freqresp(sys, w)
 
 
 # ---------------------------------------------------------------- the inverse (eqs. 15-18 in z)

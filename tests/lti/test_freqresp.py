@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from dostudy.errors import InvalidParameterError
+from dostudy.errors import InvalidParameterError, NotSISOError
 from dostudy.lti.freqresp import FrequencyEvaluator, freqresp, phase_deg
 
 W = np.logspace(-2, 4, 200)
@@ -23,6 +23,23 @@ def test_freqresp_matches_python_control_for_tf_and_ss():
     ev = FrequencyEvaluator(control.ss(P))
     assert_allclose(ev.dc_gain(), complex(P(0)), rtol=1e-12, atol=0)
     assert ev.evals == 0 and ev(W).size == W.size and ev.evals == W.size
+
+
+def test_freqresp_of_a_discrete_model_is_its_unit_circle_response():
+    # one evaluator for s and z: a discrete model at w [rad/s] is evaluated at z = e^{j w dt}
+    dt = 1e-3
+    Pz = control.tf([0.2, 0.1], [1.0, -1.2, 0.5], dt)
+    w = np.geomspace(1.0, math.pi / dt, 50)
+    ref = np.array([complex(Pz(np.exp(1j * wk * dt))) for wk in w])
+    assert_allclose(freqresp(Pz, w), ref, rtol=1e-12, atol=0)
+    assert_allclose(freqresp(control.ss(Pz), w), ref, rtol=1e-10, atol=0)
+    assert freqresp(Pz, w.reshape(5, 10)).shape == (5, 10)
+    # not the continuous response of the same coefficients
+    assert not np.allclose(freqresp(control.tf([0.2, 0.1], [1.0, -1.2, 0.5]), w), ref)
+    with pytest.raises(NotSISOError):
+        freqresp(control.ss(np.eye(2) * 0.5, np.eye(2), np.eye(2), np.zeros((2, 2)), dt), w)
+    with pytest.raises(InvalidParameterError, match="dt=True"):
+        freqresp(control.tf([1.0], [1.0, -0.5], True), w)
 
 
 def test_phase_is_continuous_through_minus_180():

@@ -16,8 +16,8 @@ import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
-from dostudy.do.discrete import z_response
 from dostudy.errors import InvalidParameterError
+from dostudy.lti.freqresp import freqresp
 from dostudy.lti.sampling import zoh_closed_loop_response, zoh_with_delay
 from dostudy.models import hdd_models
 from dostudy.studies.hdd import sampled
@@ -48,9 +48,9 @@ def test_realized_do_loop_is_the_loop_q_was_designed_for(direct):
     # C_DO P_id,d == Q/(1-Q) P on the unit circle: Theorem 1 covers the DO loop that is built
     st, qd = direct.setup, direct.q_design
     w = np.geomspace(10.0, 0.999 * math.pi / st.dt, 400)
-    q = z_response(qd.Q, w)
-    designed = q / (1 - q) * z_response(qd.fictitious_plant, w)
-    realized = z_response(direct.C_DO, w) * z_response(st.P_id, w)
+    q = freqresp(qd.Q, w)
+    designed = q / (1 - q) * freqresp(qd.fictitious_plant, w)
+    realized = freqresp(direct.C_DO, w) * freqresp(st.P_id, w)
     assert_allclose(realized, designed, rtol=1e-6, atol=0)
 
 
@@ -93,18 +93,18 @@ def test_discretizations_of_the_continuous_cdo(route):
     assert Cd.dt == st.dt
     if route == "tustin":  # prewarped: exact at the plant resonance
         w = 2 * math.pi * hdd_models().params.resonance_frequency_hz
-        assert_allclose(z_response(Cd, [w]), control.ss(C)(1j * w), rtol=1e-8)
+        assert_allclose(freqresp(Cd, [w]), control.ss(C)(1j * w), rtol=1e-8)
     else:  # ZOH and matched pole-zero: poles e^{p dt}, DC gain kept
         p = np.linalg.eigvals(np.asarray(control.ss(C).A))
         pz = np.linalg.eigvals(np.asarray(Cd.A))
         for x in np.exp(p * st.dt):
             assert np.min(np.abs(pz - x)) <= 1e-8 * max(1.0, abs(x)) + 1e-12
-        assert_allclose(z_response(Cd, [1e-3]), control.ss(C)(1e-3j), rtol=1e-5)
+        assert_allclose(freqresp(Cd, [1e-3]), control.ss(C)(1e-3j), rtol=1e-5)
     # Tustin and matched agree with the continuous C_DO well below Nyquist (3.3 % and 0.01 % at
     # 200 Hz); the ZOH (step invariance) does not: the fast poles of C_DO (63 and 227 kHz, above
     # the 25 kHz Nyquist frequency) collapse and |C_DO| at 200 Hz is 8.5 % off
     w = 2 * math.pi * 200.0
-    err = abs(abs(z_response(Cd, [w])[0]) / abs(control.ss(C)(1j * w)) - 1)
+    err = abs(abs(freqresp(Cd, [w])[0]) / abs(control.ss(C)(1j * w)) - 1)
     assert (err > 0.05) if route == "zoh" else (err < 0.05)
 
 
@@ -151,4 +151,4 @@ def test_setup_uses_the_exact_zoh_with_delay():
     st = sampled.sampled_setup(RATE, 0.5)
     ref = zoh_with_delay(hdd_models().P_id, 1 / RATE, 0.5 / RATE)
     w = np.geomspace(10.0, 0.99 * math.pi * RATE, 200)
-    assert_allclose(z_response(st.P_id, w), z_response(ref, w), rtol=1e-12)
+    assert_allclose(freqresp(st.P_id, w), freqresp(ref, w), rtol=1e-12)

@@ -19,7 +19,6 @@ from hypothesis import HealthCheck, Phase, assume, event, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from dostudy.do.discrete import z_response
 from dostudy.errors import (
     InfeasibleError,
     InvalidParameterError,
@@ -29,6 +28,7 @@ from dostudy.errors import (
     VerificationError,
 )
 from dostudy.lti.convert import tf_coefficients
+from dostudy.lti.freqresp import freqresp
 from dostudy.lti.sampling import zoh_with_delay
 from dostudy.models import (
     ModelType,
@@ -390,7 +390,7 @@ def test_realized_inverse_puts_the_causality_delay_in_the_fictitious_plant(hdd_m
     Pn_d = zoh_with_delay(m.P_n, DT_26K, fraction * DT_26K)
     d = classify(Pn_d).relative_degree
     w = np.geomspace(10.0, 0.999 * math.pi / DT_26K, 300)
-    zr = lambda s: z_response(s, w)  # noqa: E731
+    zr = lambda s: freqresp(s, w)  # noqa: E731
     assert_allclose(zr(qr.fictitious_plant), zr(qa.fictitious_plant) * np.exp(-1j * w * DT_26K * d),
                     rtol=1e-6, atol=0)
     assert qr.theorem1.stable and qr.gamma > qa.gamma

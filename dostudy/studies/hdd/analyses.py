@@ -22,6 +22,7 @@ from ...lti.convert import as_ss
 from ...lti.freqresp import freqresp
 from ...lti.margins import loop_margins
 from ...lti.realize import balance_arrays, diagonal_balance
+from ...lti.sections import unit_circle_response
 from ...validation import check_positive
 from ..sweep import sweep
 from .config import CONFIG
@@ -350,7 +351,7 @@ def _analytic_variance(sys, fs_hz: float, kind: str, n: int = 200_000) -> float:
     h = np.empty(f.size, dtype=complex)
     step = 20000
     for k in range(0, f.size, step):
-        h[k : k + step] = simulation._dfreq(A, B, C, D, z[k : k + step])
+        h[k : k + step] = unit_circle_response(A, B, C, D, z[k : k + step])
     S = 2.0 / fs_hz * simulation.disturbance_shape(f, kind)
     return float(integrate.trapezoid(np.abs(h) ** 2 * S, f))
 

@@ -44,10 +44,10 @@ import control
 import numpy as np
 import pandas as pd
 
-from ...do.discrete import z_response
 from ...do.metric import nyquist_metrics
 from ...do.observer import do_controller
 from ...errors import DostudyError, InvalidParameterError
+from ...lti.freqresp import freqresp
 from ...lti.realize import cascade_from_roots, diagonal_balance, minimal_realization
 from ...lti.sampling import zoh_closed_loop_response, zoh_with_delay
 from ...servo.loop import ServoLoop, servo_loop
@@ -275,9 +275,9 @@ def _judge(st: SampledSetup, route: str, level: str, C_DO, qd, gamma) -> Sampled
     change = 100.0 * (var / var0 - 1.0) if math.isfinite(var) and math.isfinite(var0) else math.inf
     nyq = math.pi / st.dt
     w = np.geomspace(1e-4 * nyq, nyq, 4000)
-    mag = np.abs(z_response(C_DO, w))
+    mag = np.abs(freqresp(C_DO, w))
     k = int(np.argmax(mag))
-    cmag = float(np.max(np.abs(z_response(st.C, w))))
+    cmag = float(np.max(np.abs(freqresp(st.C, w))))
     return SampledDesign(
         setup=st, route=route, design_level=level,
         status="ok" if loop.stable else "unstable", stable=loop.stable,
@@ -432,7 +432,7 @@ def pes_spectrum(loop: ServoLoop, f_hz) -> tuple[np.ndarray, np.ndarray]:
     f = np.asarray(f_hz, dtype=float)
     if f.ndim != 1 or f.size < 2 or np.any(np.diff(f) <= 0) or f[0] < 0 or f[-1] > 0.5 / dt * (1 + 1e-12):
         raise InvalidParameterError(f"f_hz must ascend within [0, {0.5 / dt:.6g}] Hz (Nyquist)")
-    h = z_response(loop.transfer("y"), 2 * math.pi * f)
+    h = freqresp(loop.transfer("y"), 2 * math.pi * f)
     psd = np.abs(h) ** 2 * 2.0 * dt
     acc = np.concatenate([[0.0], np.cumsum(0.5 * (psd[1:] + psd[:-1]) * np.diff(f))])
     return psd, acc

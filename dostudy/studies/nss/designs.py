@@ -49,10 +49,10 @@ import pandas as pd
 from scipy import optimize
 
 from ...do.conventional import lowpass_q
-from ...do.discrete import z_response
 from ...do.metric import nyquist_metrics
 from ...do.observer import DisturbanceObserver, do_controller
 from ...errors import InvalidParameterError, OptimizationError
+from ...lti.freqresp import freqresp
 from ...lti.hinfnorm import hinf_norm
 from ...lti.sampling import zoh_with_delay
 from ...models.nss import NSSPlants, nss_loop_gains, nss_plants
@@ -428,7 +428,7 @@ def nominal_choice_effect(version: int = 2, config: NSSDOConfig = NSS_DO_CONFIG)
 
 def response(sys, f_hz) -> np.ndarray:
     """``sys(e^{j 2 pi f Ts})`` at the frequencies ``f_hz`` [Hz]."""
-    return z_response(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
+    return freqresp(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
 
 
 # --------------------------------------------------------------------------------------
