@@ -32,11 +32,21 @@ settings.register_profile("dev", deadline=None, max_examples=25)
 settings.register_profile(
     "mutmut-stats",
     parent=settings.get_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev")),
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
+                           HealthCheck.differing_executors],
+)
+# mutmut runs pytest several times in one process (stats pass, clean run): a test method of a class
+# then meets a second instance of its class, which hypothesis refuses (differing_executors)
+settings.register_profile(
+    "mutmut",
+    parent=settings.get_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev")),
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.differing_executors],
 )
 settings.load_profile(
     "mutmut-stats"
     if os.environ.get("MUTANT_UNDER_TEST") == "stats"
+    else "mutmut"
+    if "MUTANT_UNDER_TEST" in os.environ
     else os.environ.get("HYPOTHESIS_PROFILE", "dev")
 )
 
