@@ -79,6 +79,11 @@ class TestRegularize:
         assert np.linalg.matrix_rank(D12) == 1
         assert np.linalg.matrix_rank(D21) == 1
         assert_allclose(D21[0, 1], eps, rtol=1e-14, atol=0)
+        # the blocks of w stay where they were: D11 in the z rows, 0 in the penalty row, D21 in y
+        D0 = np.asarray(P.D)
+        assert_allclose(D[:2, 0], D0[:2, 0], rtol=0, atol=0)
+        assert_allclose(D[2, 0], 0.0, rtol=0, atol=0)
+        assert_allclose(D[3, 0], D0[2, 0], rtol=0, atol=0)
 
     @pytest.mark.parametrize("eps", [0.0, -1e-3, float("nan"), float("inf")])
     def test_bad_eps(self, hdd_plant, eps):

@@ -131,6 +131,10 @@ def test_auto_reports_its_gap_and_leaves_a_poor_riccati_result(problems, monkeyp
     poor = hinfsyn(Gh, 1, 1, method="riccati")
     assert poor.verified_gamma > 1.05 * ref["singular"]  # the failure mode the gap check exists for
     r = hinfsyn(Gh, 1, 1, method="auto")
+    # both recoveries ran: the sweep over every regularization level (the first pass stopped at the
+    # first certified one) and the LMI
+    routes = [c.route for c in r.candidates]
+    assert routes.count("riccati_regularized") > 2 and "lmi" in routes
     assert r.lower_bound == pytest.approx(ref["singular"], rel=2e-3)
     assert r.gap <= H.AUTO_GAP_RTOL
     assert r.verified_gamma <= (1 + H.AUTO_GAP_RTOL) * ref["singular"]

@@ -218,6 +218,18 @@ def _small():
     return control.ss([[0.5]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]], 0.1)
 
 
+def test_optimal_mode_minimizes_gamma_in_the_design_lmi():
+    # mode "optimal" (gamma a variable of the design LMI itself) on a regular scalar plant: the
+    # verified controller sits at the optimum the gamma minimization of the suboptimal mode finds
+    G = _small()
+    ref = hinfsyn_lmi_discrete(G, 1, 1)
+    r = hinfsyn_lmi_discrete(G, 1, 1, mode="optimal")
+    assert r.diagnostics.mode == "optimal"
+    assert_allclose(r.gamma_opt, ref.gamma_opt, rtol=1e-4)
+    assert_allclose(r.gamma, ref.gamma_opt, rtol=1e-3)
+    _certify(GeneralizedPlant.from_ss(G, 1, 1), r)
+
+
 def test_time_bases_are_checked():
     Gd = _small()
     Gc = control.ss(Gd.A, Gd.B, Gd.C, Gd.D)
