@@ -246,3 +246,15 @@ def test_mimo_fractional_delay_matches_the_truth():
     r = zoh_sampled_response(sys, u, dt, delay, oversample=3)
     assert r.y.shape == (120, 2) and r.y_fine.shape == (360, 2)
     assert np.max(np.abs(r.y - y_d)) <= 1e-9 * np.max(np.abs(y_d))
+
+
+
+def test_a_biproper_model_with_a_pole_at_the_origin_is_proper():
+    # (s + 1)/s = 1 + 1/s (a PI controller): its denominator ends in a zero coefficient, which must
+    # not count against its degree (with it trimmed, (s + 1)/1 would be called improper). ZOH at
+    # T = 1: 1 + 1/(z - 1)
+    G = control.ss2tf(zoh_with_delay(control.tf([1.0, 1.0], [1.0, 0.0]), 1.0))
+    w = np.array([0.3, 1.0, 2.5])
+    z = np.exp(1j * w)
+    ref = 1.0 + 1.0 / (z - 1.0)  # D = 1 plus the ZOH of 1/s
+    assert_allclose(np.array([complex(G(zk)) for zk in z]), ref, rtol=1e-12, atol=0)
