@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InvalidParameterError
 from ..io import export, plotting, recording
 from .design import DesignResult
 
@@ -228,6 +229,15 @@ def _evaluation_blocks(res: DesignResult) -> list[tuple]:
                        "worst RPEpp"], rows)]
 
 
+#: The block kinds of :func:`report_blocks`, as the renderers read them.
+BLOCK_KINDS = ("h", "p", "ul", "table", "img")
+
+
+def _unknown_block(kind) -> InvalidParameterError:
+    # a block of another kind would otherwise vanish from the report without a word
+    return InvalidParameterError(f"unknown report block kind {kind!r}; the renderers know {BLOCK_KINDS}")
+
+
 def render_markdown(blocks, base: Path) -> str:
     """Markdown of :func:`report_blocks` (images linked relative to ``base``)."""
     out = []
@@ -245,7 +255,10 @@ def render_markdown(blocks, base: Path) -> str:
                                  + ["| " + " | ".join(r) + " |" for r in cells]))
         elif kind == "img":
             out.append(f"![{blk[1]}]({blk[2].relative_to(base).as_posix()})\n\n*{blk[1]}*")
+        else:
+            raise _unknown_block(kind)
     return "\n\n".join(out) + "\n"
+
 
 
 def _inline(text: str) -> str:
@@ -273,6 +286,8 @@ def render_html(blocks, title: str) -> str:
             data = base64.b64encode(Path(blk[2]).read_bytes()).decode("ascii")
             body.append(f'<figure><img alt="{html.escape(blk[1])}" src="data:image/png;base64,{data}">'
                         f"<figcaption>{_inline(blk[1])}</figcaption></figure>")
+        else:
+            raise _unknown_block(kind)
     style = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em}"
              "table{border-collapse:collapse}td,th{border:1px solid #999;padding:.2em .5em}"
              "img{max-width:100%}")

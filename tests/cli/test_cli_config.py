@@ -22,6 +22,7 @@ from scipy import signal
 from dostudy.app.config import ConfigError, load_config
 from dostudy.app.run import EXIT_CONFIG_ERROR, EXIT_DESIGN_FAILURE, EXIT_OK, run_design
 from dostudy.do import CompensatorSpec, do_controller
+from dostudy.errors import InvalidParameterError
 from dostudy.io.export import read_json
 from dostudy.lti.freqresp import freqresp
 from dostudy.models import hdd_models, table2_weights
@@ -369,3 +370,17 @@ def test_an_explicit_discrete_outer_controller_closes_the_sampled_loop(tmp_path)
     got = summary["loops"]["with_do"]
     assert_allclose([got["pole_measure"], got["r1"], got["gm_db"], got["pm_deg"]],
                     [ref.pole_measure, ref.metrics.r1, ref.metrics.gm_db, ref.metrics.pm], rtol=1e-6)
+
+
+def test_the_renderers_refuse_a_block_of_unknown_kind(tmp_path):
+    # a block the renderers do not know would vanish from the report without a word
+    from dostudy.app.report import BLOCK_KINDS, render_html, render_markdown
+
+    blocks = [("h", 1, "title"), ("p", "text"), ("ul", ["a", "b"]), ("table", ["x", "y"], [["1", "2"]])]
+    md, page = render_markdown(blocks, tmp_path), render_html(blocks, "t")
+    assert "| x | y |" in md and "- a" in md and "<table>" in page and "<li>b</li>" in page
+    for bad in ("TABLE", "paragraph"):
+        with pytest.raises(InvalidParameterError, match=f"unknown report block kind '{bad}'"):
+            render_markdown([*blocks, (bad, "x")], tmp_path)
+        with pytest.raises(InvalidParameterError, match=str(BLOCK_KINDS[0])):
+            render_html([(bad, "x"), *blocks], "t")
