@@ -260,7 +260,6 @@ def render_markdown(blocks, base: Path) -> str:
     return "\n\n".join(out) + "\n"
 
 
-
 def _inline(text: str) -> str:
     esc = html.escape(text)
     parts = esc.split("**")

@@ -248,7 +248,6 @@ def test_mimo_fractional_delay_matches_the_truth():
     assert np.max(np.abs(r.y - y_d)) <= 1e-9 * np.max(np.abs(y_d))
 
 
-
 def test_a_biproper_model_with_a_pole_at_the_origin_is_proper():
     # (s + 1)/s = 1 + 1/s (a PI controller): its denominator ends in a zero coefficient, which must
     # not count against its degree (with it trimmed, (s + 1)/1 would be called improper). ZOH at
