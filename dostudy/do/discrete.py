@@ -35,12 +35,12 @@ import math
 import control
 import numpy as np
 
-from ..errors import IllPosedError, ImproperModelError, InvalidParameterError, ModelError, TimeBaseError
+from ..errors import ImproperModelError, InvalidParameterError, ModelError, TimeBaseError
 from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients, time_base
 from ..lti.freqresp import freqresp
 from ..lti.realize import companion_realization, diagonal_balance, minimal_realization, row_realization
 from ..models.classify import ModelType, classify
-from ..synthesis.loop_shift import shifted_q_polynomials
+from ..synthesis.loop_shift import shifted_q
 from .compensator import CompensatorSpec
 from .inverse import allpass_inverse, inverse_row_polynomials
 
@@ -108,22 +108,8 @@ def _relative_degree_z(tfm: control.TransferFunction) -> int:
 
 
 def _shifted_q_z(Q, dt: float, wellposed_tol: float) -> control.StateSpace:
-    """``Q/(1 - Q)`` in ``z`` (eq. 14): ``N/(D - N)`` for a TF, the loop shift for a state space."""
-    if isinstance(Q, control.StateSpace):
-        A, B, C, D = ss_matrices(Q)
-        q_inf = float(D[0, 0])
-    else:
-        num, den = tf_coefficients(Q)
-        q_inf = float(num[0] / den[0]) if len(num) == len(den) else 0.0
-    e = 1.0 - q_inf
-    if abs(e) <= wellposed_tol:
-        raise IllPosedError(
-            f"1 - Q(z = inf) = {e:.3e}: Q/(1 - Q) is not causal and the DO is not well posed; "
-            "design a Q with Q(inf) != 1 (e.g. strictly proper in z)"
-        )
-    if isinstance(Q, control.StateSpace):
-        return control.ss(A + B @ C / e, B / e, C / e, D / e, dt)
-    return _realize_z(control.tf(*shifted_q_polynomials(*tf_coefficients(Q)), dt), dt)
+    """``Q/(1 - Q)`` in ``z`` (eq. 14): :func:`~dostudy.synthesis.loop_shift.shifted_q` on ``dt``."""
+    return _with_dt(shifted_q(Q, wellposed_tol), dt)
 
 
 def _filter_z(

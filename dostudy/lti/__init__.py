@@ -11,6 +11,8 @@ One home per concept, in [rad/s] (the unit of the formulas):
   stability in the unit circle (``hinf_norm`` dispatches there for ``dt > 0``);
 * :mod:`.sampling` -- the exact ZOH model with a (fractional) input delay and the exact
   sampled-data response of a continuous plant behind a ZOH, on and between the samples;
+* :mod:`.variance` -- the stationary variance of a discrete model under white noise (the discrete
+  H2 norm; the HDD PES variance and the NSS benchmark's exact NRPE);
 * :mod:`.sections` -- second-order sections of a discrete model (simulation's ``"sos"`` form and
   the filter export).
 

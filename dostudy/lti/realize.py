@@ -26,6 +26,7 @@ import scipy.linalg
 
 from ..errors import ImproperModelError, InvalidParameterError, ModelError
 from .convert import as_siso_tf, relative_degree, tf_coefficients
+from .gramians import gramian_factors
 
 __all__ = [
     "REALIZATION_FORMS",
@@ -407,12 +408,6 @@ def check_grid(*systems) -> np.ndarray:
     return np.logspace(math.log10(lo), math.log10(hi), 400)
 
 
-def _psd_factor(M: np.ndarray) -> np.ndarray:
-    """``L`` with ``L L^T = M`` for a symmetric positive semidefinite ``M`` (negative rounding clipped)."""
-    w, V = np.linalg.eigh(0.5 * (M + M.T))
-    return V * np.sqrt(np.clip(w, 0.0, None))
-
-
 def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL, tail_rtol: float | None = None,
                      exact_scaling: bool = False):
     """Square-root balanced realization of a stable model without its modes of negligible Hankel value.
@@ -446,18 +441,10 @@ def balanced_minimal(A, B, C, *, discrete: bool, hsv_rtol: float = HSV_RTOL, tai
         np.max(ev.real) >= -1e-9 * max(1.0, float(np.max(np.abs(ev)))))
     if near:
         return None
-    try:
-        if discrete:
-            Wc = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
-            Wo = scipy.linalg.solve_discrete_lyapunov(A.T, C.T @ C)
-        else:
-            Wc = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
-            Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -C.T @ C)
-    except (np.linalg.LinAlgError, ValueError):
+    factors = gramian_factors(A, B, C, discrete=discrete)
+    if factors is None:
         return None
-    if not (np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wo))):
-        return None
-    Lc, Lo = _psd_factor(Wc), _psd_factor(Wo)
+    Lc, Lo = factors
     U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
     if not hsv.size or hsv[0] <= 0.0:
         return None

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ..errors import InvalidParameterError, VerificationError
+from ..errors import IllPosedError, InvalidParameterError, VerificationError
 from ..lti.discrete import equivalent_abscissa, is_schur, sample_time, spectral_radius
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from ..lti.realize import cascade_realization
@@ -27,6 +27,7 @@ from ..validation import check_finite, check_positive
 from .fictitious import CANCEL_RTOL, factor_fictitious_plant, refuse_fragile_pairs, refuse_unstable_inverse
 from .hinfsyn import METHODS, SynthesisResult, hinfsyn
 from .lmi import HinfSynResult, hinfsyn_lmi, make_options
+from .loop_shift import shifted_q
 from .plant import GeneralizedPlant, generalized_plant
 
 __all__ = ["Theorem1Check", "QDesign", "design_q", "closed_loop_maps", "theorem1_check"]
@@ -583,8 +584,8 @@ def _realized_plant(Pid_d, Pn_d, dt, cancel_rtol):
 
 
 def _shifted(Q: control.StateSpace) -> control.StateSpace | None:
-    """``Q / (1 - Q)`` (``None`` when ``1 - Q(inf)`` is singular, i.e. ``D_Q = 1``)."""
-    D = float(np.asarray(Q.D, dtype=float).reshape(-1)[0])
-    if abs(1.0 - D) <= 1e-12:
+    """``Q / (1 - Q)`` (:func:`~.loop_shift.shifted_q`; ``None`` when ``Q/(1 - Q)`` is ill posed)."""
+    try:
+        return shifted_q(Q)
+    except IllPosedError:
         return None
-    return control.feedback(Q, 1, sign=1)

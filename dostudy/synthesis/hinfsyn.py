@@ -527,11 +527,15 @@ AUTO_GAP_RTOL = 0.01
 
 
 def gamma_lower_bound(G: GeneralizedPlant) -> float:
-    """A cheap lower bound of the optimal H-infinity level of ``G``: the minimized projected LMIs.
+    """A cheap estimate of the optimal H-infinity level of ``G``: the minimized projected LMIs.
 
     The gamma minimization of the LMI route (no controller is built, so none of the design solves'
-    failures near the optimum matter). A discrete plant is mapped to a continuous one by the exact
-    bilinear map (``G_c(j w) = G(e^{j theta})`` for every controller, so the optimal levels agree).
+    failures near the optimum matter). In exact arithmetic its minimum is the optimal level, a lower
+    bound of every controller's; the interior-point answer is only within the solver's accuracy of
+    it, on either side (the HDD problem: 0.03 to 0.12 % above the certified Riccati level, depending
+    on the rounding of the working realization), which is why :data:`AUTO_GAP_RTOL` is 1 %. A
+    discrete plant is mapped to a continuous one by the exact bilinear map (``G_c(j w) =
+    G(e^{j theta})`` for every controller, so the optimal levels agree).
     ``nan`` when the minimization fails.
     """
     from ..lti.discrete import cayley_to_continuous

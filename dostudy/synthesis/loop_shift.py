@@ -14,7 +14,7 @@ import control
 import numpy as np
 
 from ..errors import IllPosedError, ReconstructionError
-from ..lti.convert import ss_matrices, tf_coefficients
+from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients
 from ..lti.realize import companion_realization, realize
 
 __all__ = ["WELLPOSED_TOL", "unshift_controller", "shift_controller", "shifted_q", "shifted_q_polynomials"]
@@ -79,28 +79,43 @@ def shifted_q_polynomials(num, den) -> tuple[np.ndarray, np.ndarray]:
 
 
 def shifted_q(Q, wellposed_tol: float = WELLPOSED_TOL) -> control.StateSpace:
-    """``Q/(1 - Q)`` as a state-space system of the same order as ``Q`` (eq. 14).
+    """``Q/(1 - Q)`` as a state-space system of the same order as ``Q`` (eq. 14), in s or in z.
 
     For ``Q = (A, B, C, D)``: ``Q/(1-Q) = (A + B C/(1-D), B/(1-D), C/(1-D), D/(1-D))``
     (positive feedback of ``Q`` around itself).  For a transfer function ``Q = N/D`` the
     polynomial form ``N/(D - N)`` is realized instead: the subtraction keeps exact zeros, so a
-    ``Q`` with ``Q(0) = 1`` gives poles exactly at ``s = 0`` (the matrix route splits a double
-    pole at the origin by about ``sqrt(eps)`` times the scale of ``A``).
+    ``Q`` with ``Q(0) = 1`` gives poles exactly at ``s = 0`` (in z: at ``z = 1``; the matrix route
+    splits a double pole there by about ``sqrt(eps)`` times the scale of ``A``). Both are
+    identities of the realization, so the result keeps the sample time of ``Q`` (the one home of
+    ``Q/(1 - Q)`` for the continuous and the discrete DO).
 
     Raises
     ------
     IllPosedError
-        ``|1 - Q(inf)| = |1 - D| <= wellposed_tol``: ``Q/(1 - Q)`` is improper.
+        ``|1 - Q(inf)| = |1 - D| <= wellposed_tol``: ``Q/(1 - Q)`` is improper (in z: not causal).
+
+    Examples
+    --------
+    >>> import control
+    >>> shifted_q(control.tf([0.5], [1.0, -0.5], 1e-3)).dt  # Q = 0.5/(z - 0.5): 0.5/(z - 1)
+    0.001
     """
-    Qs = realize(Q, "Q")
+    dt = getattr(Q, "dt", 0) or 0
+    if dt:
+        as_siso_tf(Q, "Q", allow_discrete=True)  # validates SISO / finite
+        Qs = Q if isinstance(Q, control.StateSpace) else companion_realization(Q)
+    else:
+        Qs = realize(Q, "Q")
     D = np.asarray(Qs.D, dtype=float)
     e = 1.0 - float(D[0, 0])
     if abs(e) <= wellposed_tol:
+        kind = "not causal" if dt else "improper"
         raise IllPosedError(
-            f"1 - Q(inf) = {e:.3e}: Q/(1 - Q) is improper and the DO is not well posed; "
+            f"1 - Q(inf) = {e:.3e}: Q/(1 - Q) is {kind} and the DO is not well posed; "
             "design a Q with Q(inf) != 1 (e.g. strictly proper Q)"
         )
     if isinstance(Q, control.TransferFunction):
-        return companion_realization(control.tf(*shifted_q_polynomials(*tf_coefficients(Q))))
+        out = companion_realization(control.tf(*shifted_q_polynomials(*tf_coefficients(Q))))
+        return control.ss(out.A, out.B, out.C, out.D, dt) if dt else out
     # the state-space route is the loop shift of the synthesis with D22 = 1 (exact)
-    return shift_controller(Qs, np.ones((1, 1)), cond_limit=math.inf)
+    return shift_controller(control.ss(Qs), np.ones((1, 1)), cond_limit=math.inf)

@@ -205,3 +205,4 @@ def test_discrete_order_does_not_depend_on_how_rounding_splits_a_cancellation(sp
     assert np.max(np.abs(h_full - h_red)) <= 1e-7 * np.max(np.abs(h_full))
     # a genuine mode is kept: the same pair split by 1e-3 is a dynamic of its own, not rounding
     assert minimal_realization(with_pair(1e-3), 1e-9, tail_rtol=1e-7).nstates == 3
+

@@ -66,3 +66,21 @@ def test_unshift_inverts_shift():
     back = unshift_controller(shift_controller(K, D22), D22)
     w = np.logspace(-2, 3, 50)
     assert_allclose(fr(back, w), fr(K, w), rtol=1e-10, atol=0)
+
+
+@pytest.mark.parametrize("as_state_space", [False, True])
+def test_shifted_q_in_z_keeps_the_sample_time_and_is_q_over_1_minus_q(as_state_space):
+    # one home for s and z: the discrete DO takes Q/(1 - Q) from here
+    dt = 1 / 26.4e3
+    Q_tf = control.tf([0.2, 0.1], [1.0, -0.9, 0.2], dt)
+    Q = control.ss(Q_tf) if as_state_space else Q_tf
+    Qs = shifted_q(Q)
+    assert Qs.dt == dt and Qs.nstates == 2
+    z = np.exp(1j * np.geomspace(10.0, np.pi / dt, 200) * dt)
+    q = np.array([Q_tf(zz) for zz in z])
+    assert_allclose([Qs(zz)[0, 0] if Qs(zz).ndim else Qs(zz) for zz in z], q / (1 - q), rtol=1e-12)
+
+
+def test_shifted_q_in_z_refuses_a_non_causal_shift():
+    with pytest.raises(IllPosedError, match="not causal"):
+        shifted_q(control.tf([1.0, 0.5], [1.0, 0.1], 1e-3))  # Q(inf) = 1

@@ -10,10 +10,9 @@ import itertools
 import math
 from dataclasses import asdict, dataclass
 
-import control
 import numpy as np
 import pandas as pd
-from scipy import integrate, linalg, optimize, signal
+from scipy import integrate, optimize, signal
 
 from ... import simulation
 from ...do.metric import nyquist_metrics
@@ -21,8 +20,9 @@ from ...errors import InvalidParameterError
 from ...lti.convert import as_ss
 from ...lti.freqresp import freqresp
 from ...lti.margins import loop_margins
-from ...lti.realize import balance_arrays, diagonal_balance
+from ...lti.realize import diagonal_balance
 from ...lti.sections import unit_circle_response
+from ...lti.variance import output_variance, white_noise_variance
 from ...validation import check_positive
 from ..sweep import sweep
 from .config import CONFIG
@@ -392,31 +392,12 @@ def stationary_variance(sys, fs_hz: float = CONFIG.fs_hz) -> float:
     """
     fs = check_positive("fs_hz", fs_hz)
     if getattr(sys, "dt", 0):
-        return _discrete_variance(sys)
+        return white_noise_variance(sys)
     s = as_ss(sys, "sys", siso=True)
     if s.nstates == 0:
         return float(np.asarray(s.D, dtype=float)[0, 0] ** 2)
     d = simulation.discretize(diagonal_balance(s), fs, hold="zoh")
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
-    if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
-        return math.inf
-    X = linalg.solve_discrete_lyapunov(A, B @ B.T)
-    return float((C @ X @ C.T + D @ D.T)[0, 0])
-
-
-def _discrete_variance(sys) -> float:
-    """``sum_k h[k]^2`` of a discrete SISO model by the discrete Lyapunov equation (``inf`` if unstable)."""
-    S = control.ss(sys)
-    if S.ninputs != 1 or S.noutputs != 1:
-        raise InvalidParameterError(f"sys must be SISO, got {S.noutputs}x{S.ninputs}")
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (S.A, S.B, S.C, S.D))
-    if A.shape[0] == 0:
-        return float(D[0, 0] ** 2)
-    if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
-        return math.inf
-    A, B, C, _ = balance_arrays(A, B, C)  # a diagonal similarity: the variance is unchanged
-    X = linalg.solve_discrete_lyapunov(A, B @ B.T)
-    return float((C @ X @ C.T + D @ D.T)[0, 0])
+    return output_variance(d.A, d.B, d.C, d.D)
 
 
 def fig9_time_responses(

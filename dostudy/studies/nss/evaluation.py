@@ -25,9 +25,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg, signal
+from scipy import signal
 
 from ...errors import InvalidParameterError
+from ...lti.variance import output_variance
 from ...validation import check_int, check_positive
 from .disturbances import DisturbanceParameters, flutter_filters
 from .loop import CaseLoop
@@ -172,19 +173,6 @@ class StationaryVariance:
         return 300.0 * math.sqrt(self.total)
 
 
-def _output_variance(A, B, C, D) -> float:
-    """Stationary variance of ``y = C x + D w``, ``x+ = A x + B w``, ``w`` unit white (independent).
-
-    The state is first scaled diagonally (:func:`scipy.linalg.matrix_balance`): the closed loop's
-    states span many decades ([track], [track/s], controller states), and unscaled the Lyapunov
-    solution loses about five digits (residual 1e-8 instead of 1e-15).
-    """
-    _, (s, _) = linalg.matrix_balance(A, permute=False, separate=True)
-    Ab, Bb, Cb = A * (1.0 / s)[:, None] * s[None, :], B / s[:, None], C * s[None, :]
-    X = linalg.solve_discrete_lyapunov(Ab, Bb @ Bb.T)
-    return float((Cb @ X @ Cb.T + D @ D.T)[0, 0])
-
-
 def stationary_pes_variance(case: CaseLoop, params: DisturbanceParameters) -> StationaryVariance:
     """Exact stationary variance of the random PES of a stable linear case (facts sheet sec. 4, 6).
 
@@ -197,8 +185,8 @@ def stationary_pes_variance(case: CaseLoop, params: DisturbanceParameters) -> St
     A, C = cl.A, cl.C[:1]
     m = case.ratio
     sig_f = params.force_sigma_at_ts * math.sqrt(m)  # Ts / Tu = M
-    var_force = _output_variance(A, cl.B[:, 1:] * sig_f, C, cl.D[:1, 1:] * sig_f)
-    var_noise = _output_variance(A, cl.B[:, :1] * params.sensor_sigma, C, cl.D[:1, :1] * params.sensor_sigma)
+    var_force = output_variance(A, cl.B[:, 1:] * sig_f, C, cl.D[:1, 1:] * sig_f)
+    var_noise = output_variance(A, cl.B[:, :1] * params.sensor_sigma, C, cl.D[:1, :1] * params.sensor_sigma)
     bd, dd = cl.B[:, :1], cl.D[:1, :1]
     var_flutter = 0.0
     n = A.shape[0]
@@ -208,7 +196,7 @@ def stationary_pes_variance(case: CaseLoop, params: DisturbanceParameters) -> St
         As = np.block([[Af, np.zeros((Af.shape[0], n))], [bd @ Cf, A]])
         Bs = np.vstack([Bf, bd @ Df]) * amp
         Cs = np.hstack([dd @ Cf, C])
-        var_flutter += _output_variance(As, Bs, Cs, dd @ Df * amp)
+        var_flutter += output_variance(As, Bs, Cs, dd @ Df * amp)
     return StationaryVariance(force=var_force, sensor_noise=var_noise, flutter=var_flutter)
 
 

@@ -53,6 +53,7 @@ from ...errors import InvalidParameterError, OptimizationError
 from ...lti.hinfnorm import hinf_norm
 from ...models.nss import nss_loop_gains
 from ...models.weights import discretize_weight, sp_weight
+from ...synthesis.loop_shift import shifted_q
 from .config import NSS_DO_CONFIG, NSSDOConfig
 from .designs import NSSDesign, _plants, case_loop, do_plant, proposed_design, response
 from .loop import ModalResponse, StateSpaceArrays
@@ -258,7 +259,7 @@ def small_gain_certificate(design: NSSDesign, weight) -> SmallGainCertificate:
         qd = design.q_design
         P, Q = control.ss(qd.fictitious_plant), control.ss(qd.Q)
         # T_Q = L_Q / (1 + L_Q), L_Q = Q P / (1 - Q)
-        LQ = control.series(P, control.feedback(Q, 1, sign=1))
+        LQ = control.series(P, shifted_q(Q))
         q_norm = float(hinf_norm(control.series(control.feedback(LQ, 1), W)))
     radii = [np.max(np.abs(np.linalg.eigvals(np.asarray(do_plant(pl, P, loop_gain=g).A, dtype=float))))
              for _, g, P in _case_plants(design.version)]
