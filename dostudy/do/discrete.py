@@ -36,7 +36,7 @@ import control
 import numpy as np
 
 from ..errors import ImproperModelError, InvalidParameterError, ModelError, TimeBaseError
-from ..lti.convert import as_siso_tf, ss_matrices, tf_coefficients, time_base
+from ..lti.convert import as_siso_tf, check_time_bases, ss_matrices, tf_coefficients
 from ..lti.freqresp import freqresp
 from ..lti.realize import companion_realization, diagonal_balance, minimal_realization, row_realization
 from ..models.classify import ModelType, classify
@@ -44,7 +44,7 @@ from ..synthesis.loop_shift import shifted_q
 from .compensator import CompensatorSpec
 from .inverse import allpass_inverse, inverse_row_polynomials
 
-__all__ = ["TABLE3_Z", "check_time_bases", "unit_circle_grid"]
+__all__ = ["TABLE3_Z", "unit_circle_grid"]
 
 #: Table 3 in ``z``: the delay ``z^-d`` makes the DO causal, so ``C_comp1`` is optional in every row.
 TABLE3_Z: dict[ModelType, tuple[str, str]] = {
@@ -56,32 +56,6 @@ TABLE3_Z: dict[ModelType, tuple[str, str]] = {
         "C_comp1(z)",
     ),
 }
-
-
-def _describe(dt: float) -> str:
-    return "continuous-time (dt = 0)" if dt == 0 else f"discrete-time with dt = {dt:.6g} s"
-
-
-def check_time_bases(**systems) -> float:
-    """The common sample time [s] of named models; raise if two differ.
-
-    Raises
-    ------
-    TimeBaseError
-        A continuous/discrete mix or two different sample times (relative ``1e-9``); the
-        message names both time bases.
-    """
-    items = [(name, time_base(s)) for name, s in systems.items() if s is not None]
-    ref_name, ref = items[0]
-    for name, dt in items[1:]:
-        same = (dt == 0) == (ref == 0) and (dt == 0 or math.isclose(dt, ref, rel_tol=1e-9))
-        if not same:
-            raise TimeBaseError(
-                f"{name} is {_describe(dt)} but {ref_name} is {_describe(ref)}: the DO combines them "
-                "in one loop, so they need one time base; discretize both with the same dt "
-                "(e.g. dostudy.lti.sampling.zoh_with_delay) or use continuous models throughout"
-            )
-    return ref
 
 
 def unit_circle_grid(dt: float, n: int = 400) -> np.ndarray:

@@ -21,7 +21,7 @@ import control
 import numpy as np
 
 from ..errors import ImproperModelError, InvalidParameterError, ModelError
-from ..lti.convert import as_siso_tf, relative_degree, tf_coefficients, time_base
+from ..lti.convert import as_siso_tf, check_time_bases, relative_degree, tf_coefficients, time_base
 from ..lti.freqresp import freqresp
 from ..lti.realize import (
     check_grid,
@@ -35,7 +35,7 @@ from ..lti.realize import (
 from ..models.classify import ModelType, Properness, classify
 from ..synthesis.loop_shift import WELLPOSED_TOL, shifted_q
 from .compensator import CompensatorSpec, compensator_structure
-from .discrete import assemble_z, check_time_bases
+from .discrete import assemble_z
 from .inverse import AllpassInverse, allpass_inverse, inverse_row_polynomials
 
 __all__ = [

@@ -7,12 +7,17 @@ error everywhere.
 
 from __future__ import annotations
 
+import math
+
 import control
 import numpy as np
 
-from ..errors import InvalidParameterError, ModelError, NotSISOError
+from ..errors import InvalidParameterError, ModelError, NotSISOError, TimeBaseError
 
-__all__ = ["as_siso_tf", "tf_coefficients", "relative_degree", "as_ss", "ss_matrices", "time_base"]
+__all__ = [
+    "as_siso_tf", "tf_coefficients", "relative_degree", "as_ss", "ss_matrices", "time_base", "is_discrete",
+    "check_time_bases",
+]
 
 
 def _trim(p: np.ndarray) -> np.ndarray:
@@ -227,6 +232,24 @@ def finite_ss_matrices(sys, name: str = "sys") -> tuple[np.ndarray, np.ndarray, 
     return arrs
 
 
+def is_discrete(sys) -> bool:
+    """Whether ``sys`` is a discrete-time python-control model (``dt > 0`` or ``dt=True``).
+
+    The one test of the time domain in dostudy (``dt`` 0, ``None`` or a plain number: continuous);
+    :func:`time_base` gives the sample time itself.
+
+    Examples
+    --------
+    >>> import control
+    >>> is_discrete(control.tf([1.0], [1.0, 1.0])), is_discrete(control.tf([1.0], [1.0, -0.5], 1e-3))
+    (False, True)
+    """
+    if not isinstance(sys, control.LTI):
+        return False
+    dt = sys.dt
+    return dt is True or (dt is not None and dt is not False and dt != 0)
+
+
 def time_base(sys) -> float:
     """Sample time [s] of an LTI model, ``0.0`` for continuous time (and for a plain number).
 
@@ -247,3 +270,29 @@ def time_base(sys) -> float:
     if dt is True:
         raise InvalidParameterError("a model has an unspecified sample time (dt=True); give dt in seconds")
     return float(dt)
+
+
+def _describe(dt: float) -> str:
+    return "continuous-time (dt = 0)" if dt == 0 else f"discrete-time with dt = {dt:.6g} s"
+
+
+def check_time_bases(**systems) -> float:
+    """The common sample time [s] of named models; raise if two differ.
+
+    Raises
+    ------
+    TimeBaseError
+        A continuous/discrete mix or two different sample times (relative ``1e-9``); the
+        message names both time bases.
+    """
+    items = [(name, time_base(s)) for name, s in systems.items() if s is not None]
+    ref_name, ref = items[0]
+    for name, dt in items[1:]:
+        same = (dt == 0) == (ref == 0) and (dt == 0 or math.isclose(dt, ref, rel_tol=1e-9))
+        if not same:
+            raise TimeBaseError(
+                f"{name} is {_describe(dt)} but {ref_name} is {_describe(ref)}: they are combined "
+                "in one loop, so they need one time base; discretize both with the same dt "
+                "(e.g. dostudy.lti.sampling.zoh_with_delay) or use continuous models throughout"
+            )
+    return ref

@@ -28,12 +28,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control
 import numpy as np
 import scipy.optimize
 
 from ..errors import InvalidParameterError
-from .convert import as_ss
+from .convert import as_ss, is_discrete
 from .realize import balance_arrays
 
 __all__ = ["hinf_norm", "spectral_abscissa", "is_hurwitz", "sigma_max", "HinfNormResult"]
@@ -218,7 +217,7 @@ def hinf_norm_details(
     :class:`~dostudy.lti.discrete.DiscreteHinfNormResult` (also ``theta`` [rad/sample], ``dt``,
     ``route``), from :func:`~dostudy.lti.discrete.hinf_norm_discrete_details`.
     """
-    if _is_discrete(sys):
+    if is_discrete(sys):
         from .discrete import hinf_norm_discrete_details
 
         return hinf_norm_discrete_details(sys, rtol=rtol, imag_tol=imag_tol, max_iter=max_iter, n_grid=n_grid)
@@ -283,14 +282,6 @@ def hinf_norm_details(
         g_lb, w_pk = float(vals[k]), float(pts[k])
     g_lb, w_pk = _polish_peak(As, Bs, Cs, D, g_lb, w_pk)
     return HinfNormResult(g_lb, w_pk * w0 if math.isfinite(w_pk) else math.inf, it)
-
-
-def _is_discrete(sys) -> bool:
-    """A python-control LTI system with ``dt > 0`` or ``dt=True`` (``0``/``None``: continuous)."""
-    if not isinstance(sys, control.LTI):
-        return False
-    dt = sys.dt
-    return dt is True or (dt is not None and dt is not False and dt != 0)
 
 
 def _polish_peak(A, B, C, D, g_lb: float, w_pk: float) -> tuple[float, float]:

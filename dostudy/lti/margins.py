@@ -34,6 +34,7 @@ import scipy.optimize
 
 from ..errors import IllPosedError, ImaginaryAxisError, ImproperModelError, InvalidParameterError
 from ..validation import check_positive
+from .convert import time_base
 from .discrete import cayley_to_continuous
 from .freqresp import FrequencyEvaluator
 from .modulus import modulus_margin_exact
@@ -347,15 +348,6 @@ def nyquist_curve(
 # --------------------------------------------------------------------------------------
 
 
-def _sample_time(L) -> float:
-    dt = getattr(L, "dt", 0)
-    if dt is None or dt is True:
-        raise InvalidParameterError(
-            "L is discrete with an unspecified sample time (dt=True or None): give the sample time in [s]"
-        )
-    return float(dt) if dt else 0.0
-
-
 def bilinear_equivalent(L) -> tuple[control.StateSpace, float]:
     """The continuous loop with the same Nyquist curve as a discrete ``L``, and ``dt``.
 
@@ -384,7 +376,7 @@ def bilinear_equivalent(L) -> tuple[control.StateSpace, float]:
     >>> dt, round(abs(complex(control.evalfr(Lc, 1j * math.tan(0.5 * 3.0 * 0.1)))), 9)
     (0.1, 0.92110009)
     """
-    dt = _sample_time(L)
+    dt = time_base(L)
     S = control.ss(L)
     if not dt:
         return S, 0.0
@@ -503,7 +495,7 @@ def loop_margins(
     >>> round(m.crossover_w, 4), round(m.pm_deg, 2), m.gm
     (1.7321, 60.0, inf)
     """
-    dt = _sample_time(L) if curve is None else 0.0
+    dt = time_base(L) if curve is None else 0.0
     if dt:
         Lc, _ = bilinear_equivalent(L)
         m = loop_margins(

@@ -51,6 +51,11 @@ __all__ = [
 #: near 1e-16 of the largest; a genuine mode of the study's filters is above 1e-9).
 HSV_RTOL = 1e-11
 
+#: :func:`minimal_realization` (without ``tail_rtol``) keeps a reduction only when its response error
+#: is below ``rtol / REDUCTION_MARGIN``: the measured errors of the study's exact cancellations lie
+#: below 0.45 rtol or at 0.8 to 1.9 rtol (where the BLAS kernel decided), none in between.
+REDUCTION_MARGIN = 2.0
+
 #: A reduction whose response differs by at most this (relative, as :func:`minimal_realization`
 #: measures it) removed only exact cancellations.
 EXACT_REDUCTION_RTOL = 1e-12
@@ -497,8 +502,9 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
     depend on the realization ``sys`` came in. An unstable one goes through ``control.minreal``
     (slycot). Either way the reduced model is accepted only if its frequency response (in s on
     :func:`check_grid` pointwise, in z on the unit circle up to Nyquist relative to the peak gain)
-    agrees with ``sys``'s to ``rtol``; otherwise ``sys`` is returned unchanged. The sample time is
-    kept.
+    agrees with ``sys``'s to ``rtol / REDUCTION_MARGIN`` (:data:`REDUCTION_MARGIN`: an error close
+    to ``rtol`` is rounding that the BLAS kernel decides); otherwise ``sys`` is returned unchanged.
+    The sample time is kept.
 
     ``tail_rtol`` (a stable model only) also removes the smallest modes as long as the
     balanced-truncation bound (:func:`balanced_minimal`) stays within ``tail_rtol`` of the largest
@@ -541,8 +547,13 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
         red = control.ss(red.A, red.B, red.C, red.D, dt)
     if red.nstates == sys.nstates:
         return sys
-    accept = rtol if tail_rtol is None else max(rtol, tail_rtol)
-    return red if _response_error(sys, red) <= accept else sys
+    if tail_rtol is None:
+        # an exact cancellation's removal changes the response only by the rounding of the balancing
+        # similarity, which depends on the BLAS kernel: one 8-state DO came out 8.1e-9 from its
+        # truncation on one kernel and 1.9e-8 on another, against rtol 1e-8, so its order was 7 or 8.
+        # A candidate within REDUCTION_MARGIN of the tolerance is decided by the machine: it is refused
+        return red if _response_error(sys, red) <= rtol / REDUCTION_MARGIN else sys
+    return red if _response_error(sys, red) <= max(rtol, tail_rtol) else sys
 
 
 def minimal_if_exact(sys: control.StateSpace, rtol: float) -> control.StateSpace:

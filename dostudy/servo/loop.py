@@ -41,10 +41,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ..do.discrete import check_time_bases
 from ..do.observer import DisturbanceObserver
 from ..errors import InvalidParameterError
-from ..lti.convert import as_ss, finite_ss_matrices
+from ..lti.convert import as_ss, check_time_bases, finite_ss_matrices
 from ..lti.discrete import equivalent_abscissa
 from ..validation import check_finite
 

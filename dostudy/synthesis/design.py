@@ -17,6 +17,7 @@ import control
 import numpy as np
 
 from ..errors import IllPosedError, InvalidParameterError, VerificationError
+from ..lti.convert import is_discrete
 from ..lti.discrete import equivalent_abscissa, is_schur, sample_time, spectral_radius
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from ..lti.realize import cascade_realization
@@ -152,13 +153,9 @@ class QDesign:
         return bool(is_schur(A)) if self.dt > 0 else bool(spectral_abscissa(A) < 0)
 
 
-def _is_discrete(P) -> bool:
-    return isinstance(P, (control.StateSpace, control.TransferFunction)) and P.dt not in (0, None)
-
-
 def _unit_weight_plant(P) -> GeneralizedPlant:
     # eq. (12) with W1 = W2 = 1: z1 = w - u_Q, z2 = -u_Q, states of P only
-    if _is_discrete(P):  # a discrete StateSpace as given, a discrete transfer function as a cascade
+    if is_discrete(P):  # a discrete StateSpace as given, a discrete transfer function as a cascade
         return generalized_plant(P, 1.0, 1.0)
     return generalized_plant(cascade_realization(P, "P"), 1.0, 1.0)
 
@@ -172,7 +169,7 @@ def theorem1_check(P, Q: control.StateSpace) -> Theorem1Check:
     cl = _unit_weight_plant(P).lft(Q)
     A = np.asarray(cl.A, dtype=float)
     poles = np.linalg.eigvals(A) if A.size else np.array([], dtype=complex)
-    if _is_discrete(P):
+    if is_discrete(P):
         dt = sample_time(P)
         rho = spectral_radius(A)
         return Theorem1Check(poles=poles, spectral_abscissa=equivalent_abscissa(rho, dt),
@@ -393,12 +390,12 @@ def design_q(
         raise InvalidParameterError(
             f"inverse_model must be one of {INVERSE_MODEL_CHOICES}, got {inverse_model!r}"
         )
-    if dt is None and not (_is_discrete(P_id) or _is_discrete(P_n)) and inverse_model == "realized":
+    if dt is None and not (is_discrete(P_id) or is_discrete(P_n)) and inverse_model == "realized":
         raise InvalidParameterError(
             "inverse_model='realized' is the discrete-time realization (the delay z^-d); give dt, "
             "or use 'allpass' in continuous time (the compensator of eq. 20 is chosen after Q)"
         )
-    if dt is not None or _is_discrete(P_id) or _is_discrete(P_n):
+    if dt is not None or is_discrete(P_id) or is_discrete(P_n):
         return _design_q_discrete(
             P_id, P_n, W1, W2, cancel_rtol=cancel_rtol, stable_q=stable_q, inverse_model=inverse_model,
             sensor_noise=sensor_noise, dt=dt, delay=delay, weight_rule=weight_rule,
@@ -465,7 +462,7 @@ def design_q(
 
 def _timebase_of(P) -> float:
     """``0.0`` for a continuous model, else its sample time [s]."""
-    return sample_time(P) if _is_discrete(P) else 0.0
+    return sample_time(P) if is_discrete(P) else 0.0
 
 
 def _discrete_models(P_id, P_n, dt, delay):
@@ -496,7 +493,7 @@ def _discrete_models(P_id, P_n, dt, delay):
 
 
 def _discrete_weight(name, W, dt, f_hz, rule):
-    if _is_discrete(W):
+    if is_discrete(W):
         return W  # generalized_plant checks its time base
     try:
         return discretize_weight(W, dt, f_hz, rule=rule)

@@ -14,7 +14,7 @@ import control
 import numpy as np
 
 from ..errors import ImproperModelError, InvalidParameterError, NotStabilizableError, UnstableInverseError
-from ..lti.convert import as_siso_tf, tf_coefficients
+from ..lti.convert import as_siso_tf, is_discrete, tf_coefficients
 from ..lti.realize import cascade_from_roots
 from ..models.classify import classify
 from .plant import common_timebase
@@ -262,7 +262,7 @@ def refuse_unstable_inverse(P_n) -> None:
     Its exact inverse is unstable: ``P = P_id P_n^-1`` keeps unstable poles and a DO realized on
     ``P_n^-1`` is not internally stable; the message names the all-pass based inverse.
     """
-    discrete = isinstance(P_n, (control.StateSpace, control.TransferFunction)) and P_n.dt not in (0, None)
+    discrete = is_discrete(P_n)
     cls = classify(P_n)
     if cls.minimum_phase:
         return
@@ -286,7 +286,7 @@ def refuse_fragile_pairs(P, rtol: float = FRAGILE_PAIR_RTOL) -> None:
     message names the all-pass based inverse (the usual cause: the exact inverse of a
     non-minimum-phase ``P_n,d``, whose outside zero ZOH does not share with ``P_id,d``).
     """
-    discrete = P.dt not in (0, None)
+    discrete = is_discrete(P)
     poles = np.atleast_1d(np.asarray(P.poles(), dtype=complex))
     zeros = np.atleast_1d(np.asarray(P.zeros(), dtype=complex))
     if not (poles.size and zeros.size):

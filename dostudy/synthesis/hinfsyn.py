@@ -59,7 +59,8 @@ central controller ``sb10ad`` job 4 at ``gamma``; the LMI: mode ``"fixed"``), ve
 ``<= gamma (1 + CERT_RTOL)``. ``suboptimality=s`` asks for a design a relative ``s`` above the
 best verified level found: the Riccati routes first search the optimum (verified bisection),
 then return the central controller at ``verified_gamma_best (1 + s)`` (better conditioned: its
-poles are slower); the LMI uses its own ``gamma_opt (1 + s)``. Neither: the least verified level
+poles are slower; at ``(1 + 2 s)`` or ``(1 + 4 s)`` when the first fails its check by rounding,
+:data:`SUBOPTIMALITY_STEPS`); the LMI uses its own ``gamma_opt (1 + s)``. Neither: the least verified level
 the route finds.
 
 Measured on the paper's HDD problem (``data/benchmarks/synthesis_entry.md``: 2 cores, one BLAS
@@ -521,6 +522,11 @@ def working_realization(G: GeneralizedPlant) -> GeneralizedPlant:
     return GeneralizedPlant.from_ss(sys, G.ny, G.nu)
 
 
+#: ``suboptimality=s`` on the Riccati routes: the central controller is asked at ``(1 + k s)`` times
+#: the best verified level for these ``k`` in turn, until one is certified.
+SUBOPTIMALITY_STEPS = (1.0, 2.0, 4.0)
+
+
 #: ``method="auto"``: a Riccati result more than this far above the lower bound (relative) makes the
 #: entry point sweep every regularization level and then try the LMI route.
 AUTO_GAP_RTOL = 0.01
@@ -614,20 +620,28 @@ def _riccati_stage(G: GeneralizedPlant, regular: bool, gamma, suboptimality, opt
     good = [c for c in st.candidates if c.certified]
     if good and suboptimality is not None:
         best = _least(good, opts["rtol"])
-        level = best.verified_gamma * (1.0 + suboptimality)
         # the central controller at that level: on the best's realization and scaling first, then on
-        # the others (sb10ad's accuracy at a fixed level also depends on the realization)
+        # the others (sb10ad's accuracy at a fixed level also depends on the realization). Near a
+        # singular optimum the central controller's norm can land a rounding above its level (the
+        # all-pass-kept example of page 03 on one BLAS kernel: 6.680527 for the level 6.680457):
+        # then the level steps to (1 + 2 s) and (1 + 4 s), and the result reports the level it met
         combos = [(solved_on[id(best)], best.freq_scale)] + [
             (w, f) for w in works for f in scales if (w, f) != (solved_on[id(best)], best.freq_scale)]
-        for work, fs in combos:
-            c = _riccati_call(G, best.eps, fs, level, opts, route, work)
+        for step in SUBOPTIMALITY_STEPS:
+            level = best.verified_gamma * (1.0 + step * suboptimality)
+            for work, fs in combos:
+                c = _riccati_call(G, best.eps, fs, level, opts, route, work)
+                if c.certified:
+                    break
             if c.certified:
                 break
         st.candidates.append(c)
         good = [c] if c.certified else []
         if not c.certified:
             st.reason = (f"the central controller at the requested level {level:.7g} (best verified "
-                         f"{best.verified_gamma:.7g} x (1 + {suboptimality:g})) failed: {c.error}")
+                         f"{best.verified_gamma:.7g} x (1 + {SUBOPTIMALITY_STEPS[-1]:g} x "
+                         f"{suboptimality:g}), after the smaller steps {SUBOPTIMALITY_STEPS[:-1]}) failed: "
+                         f"{c.error}")
     st.time = time.perf_counter() - t0
     if good:
         st.chosen = _least(good, opts["rtol"])

@@ -5,8 +5,16 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from dostudy.errors import InvalidParameterError, ModelError, NotSISOError
-from dostudy.lti.convert import as_siso_tf, as_ss, relative_degree, ss_matrices, tf_coefficients
+from dostudy.errors import InvalidParameterError, ModelError, NotSISOError, TimeBaseError
+from dostudy.lti.convert import (
+    as_siso_tf,
+    as_ss,
+    check_time_bases,
+    is_discrete,
+    relative_degree,
+    ss_matrices,
+    tf_coefficients,
+)
 
 
 def test_bad_models():
@@ -68,3 +76,20 @@ def test_roundoff_trim_is_judged_at_the_pole_scale():
     # a first-order denominator: w0 = 5
     np.testing.assert_array_equal(_trim_roundoff(np.array([1e-12, 1.0]), np.array([1.0, 5.0])), [1.0])
     np.testing.assert_array_equal(_trim_roundoff(np.array([1e-9, 1.0]), np.array([1.0, 5.0])), [1e-9, 1.0])
+
+
+def test_is_discrete_is_the_one_time_domain_test():
+    assert not is_discrete(control.tf([1.0], [1.0, 1.0]))
+    assert is_discrete(control.tf([1.0], [1.0, -0.5], 1e-3))
+    assert is_discrete(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], True))  # dt=True: unspecified
+    assert not is_discrete(3.0)
+
+
+def test_models_on_two_time_bases_are_refused_with_both_named():
+    cont, disc = control.tf([1.0], [1.0, 1.0]), control.tf([1.0], [1.0, -0.5], 1e-3)
+    assert check_time_bases(P=disc, C=control.tf([2.0], [1.0, 0.0], 1e-3), Q=None) == 1e-3
+    both = r"C is continuous-time \(dt = 0\) but P is discrete-time with dt = 0.001"
+    with pytest.raises(TimeBaseError, match=both):
+        check_time_bases(P=disc, C=cont)
+    with pytest.raises(TimeBaseError, match="dt = 0.002"):
+        check_time_bases(P=disc, C=control.tf([1.0], [1.0, -0.5], 2e-3))

@@ -213,6 +213,24 @@ class TestHDD:
         assert [c.level is None for c in r.candidates] == [True, True, False]
         _independent_checks(hdd[4], r)
 
+    def test_a_central_controller_above_its_level_steps_the_level(self, hdd, hdd_auto, monkeypatch):
+        # as on one BLAS kernel for page 03's singular example: the central controller at
+        # best (1 + s) fails its check; the level steps to best (1 + 2 s), which is reported
+        real = H._riccati_call
+        s = 0.05
+
+        def failing_first_level(G, eps, fs, level, opts, route, work=None):
+            c = real(G, eps, fs, level, opts, route, work)
+            if level is not None and level < hdd_auto.verified_gamma * (1 + 1.5 * s):
+                return dataclasses.replace(c, certified=False, error="norm a rounding above the level")
+            return c
+
+        monkeypatch.setattr(H, "_riccati_call", failing_first_level)
+        r = hinfsyn(hdd[4], method="riccati", suboptimality=s)
+        assert_allclose(r.level, hdd_auto.verified_gamma * (1 + 2 * s), rtol=1e-4)
+        assert r.verified_gamma <= r.level * (1 + H.CERT_RTOL)
+        _independent_checks(hdd[4], r)
+
     def test_sweep_all_keeps_the_least_verified_gamma(self, hdd):
         r = hinfsyn(hdd[4], method="riccati", sweep="all", eps_values=(1e-4, 1e-5))
         good = [c for c in r.candidates if c.certified]
