@@ -366,12 +366,16 @@ def _grid_discrete(Acl: np.ndarray, theta_peak: float) -> np.ndarray:
 def _resolution(G: GeneralizedPlant, K: control.StateSpace, cl: control.StateSpace, g: float,
                 w_peak: float) -> float:
     Acl = np.asarray(cl.A, dtype=float)
+    # the state-space evaluation on the diagonally balanced closed loop, as hinf_norm evaluates it:
+    # unbalanced, a stiff loop's own rounding (MIT example at 1e-3 above its optimum: 1.3e-6 against
+    # 2.6e-10 balanced) would be charged to the norm, which never sees that realization
+    Ab, Bb, Cb = balance_arrays(Acl, np.asarray(cl.B, float), np.asarray(cl.C, float))[:3]
+    Dcl = np.asarray(cl.D, float)
     points = None
     if G.is_discrete:
         w = _grid_discrete(Acl, w_peak * G.sample_time)  # theta [rad/sample]
         points = np.exp(1j * w)
-        s_ss = sigma_max_unit_circle(Acl, np.asarray(cl.B, float), np.asarray(cl.C, float),
-                                     np.asarray(cl.D, float), w)
+        s_ss = sigma_max_unit_circle(Ab, Bb, Cb, Dcl, w)
     else:
         ev = np.abs(np.linalg.eigvals(Acl))
         ev = ev[ev > 0]
@@ -379,7 +383,7 @@ def _resolution(G: GeneralizedPlant, K: control.StateSpace, cl: control.StateSpa
         w = np.geomspace(lo, hi, 48)
         if math.isfinite(w_peak) and w_peak > 0:
             w = np.append(w, w_peak)
-        s_ss = sigma_max(Acl, np.asarray(cl.B, float), np.asarray(cl.C, float), np.asarray(cl.D, float), w)
+        s_ss = sigma_max(Ab, Bb, Cb, Dcl, w)
     Gw = _freqresp(G.A, G.B, G.C, G.D, w, points=points)
     G11, G12 = Gw[:, : G.nz, : G.nw], Gw[:, : G.nz, G.nw:]
     G21, G22 = Gw[:, G.nz:, : G.nw], Gw[:, G.nz:, G.nw:]

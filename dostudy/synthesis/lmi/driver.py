@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 from ...errors import SynthesisError
 from ..plant import GeneralizedPlant
@@ -12,7 +13,7 @@ from .options import LmiOptions, ResolvedLmiOptions, make_options
 from .result import Attempt, HinfSynResult, SynthesisDiagnostics
 from .stages import GammaMinimization, choose_design_objective, minimize_gamma, partition, scale
 
-__all__ = ["hinfsyn_lmi", "run_ladder"]
+__all__ = ["hinfsyn_lmi", "run_ladder", "conditioning_fallback"]
 
 
 def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
@@ -70,13 +71,33 @@ def hinfsyn_lmi(P, nmeas: int | None = None, ncon: int | None = None, *,
     opts = requested.resolve(G)
     S = scale(G, opts)
     gmin = minimize_gamma(S, opts)
-    opts = choose_design_objective(gmin, opts)
-    return run_ladder(G, opts, gmin, design_attempt, t_start)
+    chosen = choose_design_objective(gmin, opts)
+    return run_ladder(G, chosen, gmin, design_attempt, t_start, fallback=conditioning_fallback(opts, chosen))
+
+
+def conditioning_fallback(resolved: ResolvedLmiOptions,
+                          chosen: ResolvedLmiOptions) -> ResolvedLmiOptions | None:
+    """The options of the conditioning ladder that replaces an automatically chosen ``"margin"``
+    ladder whose first level has no bounded strictly feasible point (``None`` when the objective was
+    not chosen automatically or is not ``"margin"``).
+
+    ``max eig(X Y)`` of the gamma minimization is large for two kinds of regular problem: those whose
+    near-optimal ``X, Y`` are large but bounded (the NSS HDD problem: the margin objective solves at
+    its first level) and those whose ``X, Y`` are large *because* the level is close to the optimum
+    (slow weight poles: the MIT example of RobustAndOptimalControl.jl, the quadruple tank). For the
+    second kind the margin LMI is infeasible with ``X, Y <= margin_bound I`` at ``1e-3`` above
+    ``gamma_opt`` and the margin ladder climbs to ``1e-2`` (measured: verified gamma +0.28 % / +0.52 %
+    over the best known), while the conditioning ladder from the regular suboptimality solves close
+    to the optimum (+0.011 % / +0.13 %). The fallback keeps the first kind on its margin ladder.
+    """
+    if resolved.design_objective != "auto" or chosen.design_objective != "margin":
+        return None
+    return replace(chosen, design_objective="conditioning", suboptimality=resolved.suboptimality)
 
 
 def run_ladder(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimization, attempt,
                t_start: float, *, w0: float | None = None, recorded_options: ResolvedLmiOptions | None = None,
-               extra_fields=None) -> HinfSynResult:
+               extra_fields=None, fallback: ResolvedLmiOptions | None = None) -> HinfSynResult:
     """The design ladder of both routes: ``attempt`` at each ``(gamma, mu)`` until one passes.
 
     Parameters
@@ -88,6 +109,9 @@ def run_ladder(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimiz
         What the result records: the frequency scaling (default that of ``gmin.plant``), the
         options that ran (default ``opts``), and ``extra_fields(verification) -> dict`` of further
         :class:`HinfSynResult` fields (the discrete route's ``dt`` and unit-circle measures).
+    fallback : ResolvedLmiOptions, optional
+        The ladder that replaces this one when its first attempt is an infeasible ``"margin"`` solve
+        (:func:`conditioning_fallback`); the result records the options that produced it.
 
     Raises
     ------
@@ -97,13 +121,21 @@ def run_ladder(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimiz
     """
     attempts: list[Attempt] = []
     last_error: SynthesisError | None = None
-    for gamma_design, mu in design_schedule(gmin.gamma_opt, opts):
+    schedule = list(design_schedule(gmin.gamma_opt, opts))
+    while schedule:
+        gamma_design, mu = schedule.pop(0)
         outcome = attempt(G, gmin.plant, gamma_design, mu, opts)
         attempts.append(outcome.attempt)
         if outcome.succeeded:
             return _result(G, opts, gmin, attempts, outcome, t_start, w0=w0,
                            recorded_options=recorded_options, extra_fields=extra_fields)
         last_error = outcome.error
+        if fallback is not None and len(attempts) == 1 and _margin_infeasible(outcome):
+            # the automatically chosen margin objective has no bounded solution at its first level:
+            # the conditioning ladder from the regular start instead (conditioning_fallback)
+            opts, fallback = fallback, None
+            schedule = list(design_schedule(gmin.gamma_opt, opts))
+            continue
         if opts.mode != "suboptimal":  # only the ladder of the suboptimal mode has a next level
             raise last_error
         stop = stalled(attempts, opts)
@@ -111,6 +143,12 @@ def run_ladder(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimiz
             raise stop
     assert last_error is not None
     raise ladder_exhausted(last_error, gmin.gamma_opt, opts)
+
+
+def _margin_infeasible(outcome) -> bool:
+    """The attempt's margin solve was decided, but without a strictly feasible bounded point."""
+    sol = outcome.solution
+    return sol is not None and sol.margin is not None and sol.X is not None and not sol.solved
 
 
 def _result(G: GeneralizedPlant, opts: ResolvedLmiOptions, gmin: GammaMinimization, attempts: list[Attempt],
