@@ -42,7 +42,7 @@ from benchmarks.synthesis_bench import Case, bench_case, machine_info  # noqa: E
 
 OUT_DIR = ROOT / "data" / "benchmarks"
 METHODS = ("lmi", "dkpy_bisection", "dkpy_lmi")
-#: The ratio target of issue 18, item 3: the LMI route's median time below dkpy's bisection's.
+#: The ratio target: the LMI route's median time below dkpy's bisection's.
 SPEED_TARGET = 1.0
 #: Its accuracy target: verified gamma at most 0.1 % over the best known.
 ACCURACY_TARGET = 1e-3
@@ -165,7 +165,7 @@ def write(rows: list[dict], best: float, info: dict, out_dir: Path = OUT_DIR) ->
                      f"{r.get('gamma_verified', math.nan):.6g} | "
                      f"{'-' if not math.isfinite(gap) else f'{100 * gap:+.3f} %'} | {r['status']} | "
                      f"{str(r.get('note', ''))[:80]} |")
-    lines += ["", "## Targets (issue 18, item 3)", "",
+    lines += ["", "## Targets", "",
               "| case | LMI over best <= 0.1 % | LMI time / dkpy bisection time < 1 |", "|---|---|---|"]
     for c in dict.fromkeys(r["case"] for r in rows):
         lmi, dk = by.get((c, "lmi")), by.get((c, "dkpy_bisection"))

@@ -23,12 +23,12 @@ forked child with a timeout, its time measured inside the child (fork excluded);
 methods are guarded by :mod:`dostudy.synthesis.riccati` itself (their time includes its fork).
 Failures (exceptions, timeouts, ``None`` results, unstable loops) are recorded as rows.
 
-The entry-point table (issue 9, item 5) also has the NSS HDD benchmark's synthesis problem
+The entry-point table also has the NSS HDD benchmark's synthesis problem
 (:func:`nss_problem`: 16 states, regular) and two of its perturbed plants (:data:`NSS_PERTURBED`),
 the random plants of :data:`ENTRY_RANDOM_SIZES` states, the discrete NSS problem at both rates,
 ``method="lmi"`` on the discrete cases, and dkpy's two synthesizers on the continuous cases.
 
-The entry point :func:`dostudy.synthesis.hinfsyn` (issue 9, item 1) has its own section
+The entry point :func:`dostudy.synthesis.hinfsyn` has its own section
 (:func:`run_entry_point_benchmark`, also run by the full benchmark; ``--entry-point`` runs it
 alone): ``method="auto"``, ``"riccati"`` and ``"lmi"`` on the HDD problem (eq. 12, singular) and
 its noise-aware version (``Wn = sensor_noise_weight(1e-2, 2e4, 100)``, regular), one untimed
@@ -36,7 +36,7 @@ warm-up call and then the median of ``--entry-repeats`` (default 7) calls, each 
 process around the whole call (its forked children included). It writes
 ``data/benchmarks/synthesis_entry.csv`` and ``synthesis_entry.md``.
 
-Discrete-time rows (issue 9, item 4): the same HDD problems at 26.4 kHz (the NSS HDD benchmark's
+Discrete-time rows: the same HDD problems at 26.4 kHz (the NSS HDD benchmark's
 sample time, 37.88 us) and at 50 kHz (:func:`hdd_discrete`: ``P`` by ZOH, the weights by Tustin
 with the prewarping rule of :func:`tustin_weight`), ``method="auto"``, ``"riccati"`` and
 ``"lmi"``; the best known gamma is the optimum of the same problem mapped to continuous time by
@@ -78,18 +78,18 @@ METHODS = ("lmi", "lmi_optimal", "dkpy_lmi", "dkpy_bisection", "riccati_hinfsyn"
 OUT_DIR = Path(__file__).resolve().parent.parent / "data" / "benchmarks"
 #: The methods of :func:`dostudy.synthesis.hinfsyn` benchmarked by :func:`run_entry_point_benchmark`.
 ENTRY_METHODS = ("auto", "riccati", "lmi")
-#: Issue 9 targets of the HDD problem: ``method="auto"`` median time [s] and the best known gamma.
+#: Targets of the HDD problem: ``method="auto"`` median time [s] and the best known gamma.
 ENTRY_TARGET_TIME = 0.050
 BEST_KNOWN_HDD = 3.0858
 #: The methods of the discrete rows (``"lmi"``: the route of :mod:`dostudy.synthesis.lmi.discrete`).
 DISCRETE_ENTRY_METHODS = ("auto", "riccati", "lmi")
 #: The discrete rows: (label, sample time [s]); 37.88 us is the NSS HDD benchmark's (26.4 kHz).
 DISCRETE_RATES = (("26k4", 37.88e-6), ("50k", 20e-6))
-#: Issue 9 target of the discrete HDD problem at 26.4 kHz: ``method="auto"`` median time [s].
+#: Target of the discrete HDD problem at 26.4 kHz: ``method="auto"`` median time [s].
 DISCRETE_TARGET_TIME = 0.5
-#: Issue 9 targets of the NSS problem (16 states): median time [s] of ``"auto"`` and ``"lmi"``.
+#: Targets of the NSS problem (16 states): median time [s] of ``"auto"`` and ``"lmi"``.
 NSS_TARGET_TIME = {"auto": 0.5, "lmi": 10.0}
-#: Issue 9 targets of the LMI route on the random plants: case -> time limit [s] (None: measured).
+#: Targets of the LMI route on the random plants: case -> time limit [s] (None: measured).
 LMI_SCALE_TARGETS = {"random48": 60.0, "random64": None}
 #: The random plants of the entry-point table (about this many states).
 ENTRY_RANDOM_SIZES = (6, 12, 24, 48, 64)
@@ -220,53 +220,14 @@ def nss_case(model: int = 1, label: str | None = None, dt: float | None = None) 
     return Case(name, G.sys, G.ny, G.nu, how)
 
 
-def _random_stable_mimo(rng: np.random.Generator, n: int, m: int) -> control.StateSpace:
-    """Random stable ``m x m`` strictly proper model of order ``n``: block-diagonal real /
-    complex modes with ``|pole|`` log-uniform in [0.1, 10] rad/s and damping in [0.2, 0.9],
-    then a random orthogonal change of coordinates; B, C standard normal."""
-    blocks = []
-    k = 0
-    while k < n:
-        wn = 10 ** rng.uniform(-1, 1)
-        if n - k >= 2 and rng.random() < 0.6:
-            z = rng.uniform(0.2, 0.9)
-            re, im = -z * wn, wn * math.sqrt(1 - z * z)
-            blocks.append(np.array([[re, im], [-im, re]]))
-            k += 2
-        else:
-            blocks.append(np.array([[-wn]]))
-            k += 1
-    import scipy.linalg
-
-    A = scipy.linalg.block_diag(*blocks)
-    Qm, _ = np.linalg.qr(rng.standard_normal((n, n)))
-    A = Qm.T @ A @ Qm
-    B = rng.standard_normal((n, m))
-    C = rng.standard_normal((m, n))
-    return control.ss(A, B, C, np.zeros((m, m)))
-
-
 def random_case(n_states: int, seed: int = 0) -> Case:
-    """Random S/KS mixed-sensitivity plant with about ``n_states`` states (reproducible).
-
-    ``m = 1`` channel for ``n <= 8``, ``2`` for ``n <= 30``, else ``3``; a random stable plant
-    ``G`` of order ``n - m`` (:func:`_random_stable_mimo`, ``numpy.random.default_rng(seed + n)``),
-    ``W1 = (s/2 + 0.05) / (s + 0.05 * 1e-2) I`` (first order per channel: ``M = 2``,
-    ``w_B = 0.05 rad/s``, ``A = 1e-2``) and ``W2 = 0.1 I``, assembled by :func:`control.augw`
-    (``y = w - G u``): ``D12 = [0; 0.1 I]`` and ``D21 = I`` make it a regular problem.
+    """:func:`dostudy.synthesis.examples.random_mixed_sensitivity` as a case (reproducible): a random
+    stable ``m x m`` plant, ``W1 = (s/2 + 0.05) / (s + 5e-4) I``, ``W2 = 0.1 I``, ``control.augw``.
     """
-    if n_states < 3:
-        raise InvalidParameterError(f"n_states must be >= 3, got {n_states}")
-    m = 1 if n_states <= 8 else (2 if n_states <= 30 else 3)
-    rng = np.random.default_rng(seed + n_states)
-    G = _random_stable_mimo(rng, n_states - m, m)
-    s = control.tf([1, 0], [1])
-    w1 = (s / 2 + 0.05) / (s + 0.05 * 1e-2)
-    W1 = control.append(*[control.ss(w1)] * m) if m > 1 else control.ss(w1)
-    W2 = control.ss([], [], [], 0.1 * np.eye(m))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)
-        P = control.augw(G, W1, W2)
+    from dostudy.synthesis.examples import random_mixed_sensitivity
+
+    G = random_mixed_sensitivity(n_states, seed)
+    P, m = G.sys, G.ny
     return Case(f"random{P.nstates}", P, m, m,
                 f"augw(G, W1, W2): G random stable {m}x{m} order {n_states - m} (seed {seed + n_states}), "
                 f"W1 = (s/2+0.05)/(s+5e-4) I, W2 = 0.1 I")
@@ -455,7 +416,7 @@ def _checks(rows: list[dict], reference: float | None, big: int) -> list[dict]:
 
 
 # --------------------------------------------------------------------------------------
-# the entry point hinfsyn(method=...) (issue 9, item 1)
+# the entry point hinfsyn(method=...)
 # --------------------------------------------------------------------------------------
 def _cayley_reference(case: Case) -> tuple[float, str]:
     """The optimum of a discrete case by an independent route: the exact bilinear map to continuous time.

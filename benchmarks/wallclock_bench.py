@@ -26,15 +26,15 @@ OUT = ROOT / "data" / "benchmarks"
 
 #: (test node id, target [s], what it measures)
 CASES = (
-    ("tests/test_riccati.py::TestRiccatiHinfsyn::test_singular_plant_refused_fast", 1.0,
+    ("tests/synthesis/test_riccati.py::TestRiccatiHinfsyn::test_singular_plant_refused_fast", 1.0,
      "a singular plant refused by the rank check before any solve"),
-    ("tests/test_riccati.py::TestRiccatiHinfsyn::test_ill_posed_plant_times_out", 6.0,
+    ("tests/synthesis/test_riccati.py::TestRiccatiHinfsyn::test_ill_posed_plant_times_out", 6.0,
      "the sb10ad guard ends a call that does not return (timeout 2 s)"),
     ("tests/synthesis/test_hinfsyn.py::test_the_lmi_call_is_time_bounded", 5.0,
      "the guarded LMI child ended at its 0.01 s timeout"),
-    ("tests/test_lmi.py::test_24_state_regular_plant_matches_riccati", 120.0,
+    ("tests/synthesis/test_lmi.py::test_24_state_regular_plant_matches_riccati", 120.0,
      "LMI synthesis of a 24-state regular plant"),
-    ("tests/test_lmi.py::test_48_state_plant", 60.0, "LMI synthesis of a 48-state plant"),
+    ("tests/synthesis/test_lmi.py::test_48_state_plant", 60.0, "LMI synthesis of a 48-state plant"),
     ("tests/synthesis/test_nss_lmi.py", 30.0, "LMI synthesis of the NSS HDD problem (16 states)"),
     ("tests/cli/test_cli_nss.py::test_nss_run_succeeds_within_two_minutes", 120.0,
      "the README's NSS design command, end to end"),

@@ -3,7 +3,7 @@
 Used by :mod:`dostudy.app.design` when :attr:`~dostudy.app.config.DesignConfig.multirate` holds:
 the plant is sampled at the fast rate ``Tu = Ts / M`` (ZOH with the input delay ``Td``), a fast
 controller ``K_f`` (identity when none is given) runs at ``Tu`` on the held output of the slow
-controller ``K_s`` at ``Ts`` -- the wiring of the NSS benchmark (facts sheet sec. 5,
+controller ``K_s`` at ``Ts`` -- the wiring of the NSS benchmark (``data/nss_hdd_benchmark.md`` sec. 5,
 :mod:`dostudy.studies.nss.loop`).
 
 * The DO runs at ``Ts`` beside ``K_s`` (``K_s = C + C_DO``), so the plant it sees is the lifted

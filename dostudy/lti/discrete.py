@@ -42,7 +42,8 @@ for a pole with ``Re >= 0`` even if it is uncontrollable): ``inf`` at ``theta = 
 unstable; it maps to a pole at infinity / on the axis).
 
 Sample time: ``dt > 0`` [s]; ``dt=True`` (python-control's "unspecified") is taken as 1, so
-the frequency in [rad/s] equals ``theta``.  ``control.norm`` is not used (FIELD-NOTES).
+the frequency in [rad/s] equals ``theta``.  ``control.norm`` is not used (see
+:mod:`dostudy.lti.hinfnorm`).
 """
 
 from __future__ import annotations

@@ -15,8 +15,8 @@ Hamiltonian ``H(gamma)`` below; each iteration evaluates ``sigma_max`` at the
 midpoints of the intervals between the imaginary eigenvalues, which raises the lower
 bound until ``H((1 + 2 rtol) gamma_lb)`` has no imaginary eigenvalue left.
 
-This module does not use ``control.norm`` (see FIELD-NOTES: it was found wrong on a
-2x2 closed loop of this study).
+This module does not use ``control.norm``: it was found wrong on a 2x2 closed loop of this
+study.
 
 Discrete-time systems (``sys.dt > 0`` or ``dt=True``) are dispatched to
 :mod:`dostudy.lti.discrete` (bilinear map to this routine, certified by a unit-circle

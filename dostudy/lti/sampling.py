@@ -9,7 +9,7 @@ and an input delay ``delay`` [s]: ``v(t) = u[k]`` for ``k dt <= t - delay < (k +
 Over one sample ``[k dt, (k + 1) dt)`` the delayed input holds ``u[k-n-1]`` during the first
 ``tau`` seconds and ``u[k-n]`` during the remaining ``dt - tau``, so the exact sampled model is
 (Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, sec. 4.3.4; the NSS HDD
-benchmark facts sheet, sec. 3)::
+``data/nss_hdd_benchmark.md`` sec. 3)::
 
     x[k+1] = Phi x[k] + Gamma1 w[k-1] + Gamma0 w[k],     w[k] = u[k-n]
     Phi    = e^{A dt}

@@ -259,7 +259,7 @@ def design_q(
 ) -> QDesign:
     """Design the all-stabilizing Q filter of Kim & Suh (2020) for ``P = P_id P_n^-1``.
 
-    **Discrete time** (issue 10, item 3): given discrete ``P_id`` and ``P_n`` (the same ``dt``),
+    **Discrete time**: given discrete ``P_id`` and ``P_n`` (the same ``dt``),
     or continuous ones with a sample time ``dt`` (both then sampled by
     :func:`~dostudy.lti.sampling.zoh_with_delay` with the input ``delay``), the same chain runs in
     ``z`` (:func:`_design_q_discrete`): ``P = P_id,d P_n,d^-1``, eq. (12) with the weights

@@ -22,7 +22,7 @@ requested level: Riccati on a regular problem, the regularized sweep on a singul
 when the Riccati route fails, times out or cannot reach the requested level. ``"riccati"``
 (either Riccati route, by regularity) and ``"lmi"`` force a route.
 
-**Discrete time** (``G.dt > 0`` or ``True``, issue 9 item 4): the Riccati routes use SLICOT
+**Discrete time** (``G.dt > 0`` or ``True``): the Riccati routes use SLICOT
 ``sb10dd`` (:func:`~dostudy.synthesis.riccati_discrete.riccati_hinfsyn_discrete`: the same
 verified bisection, guard and regularization; no time scaling), and the certificate below checks
 the closed loop in the unit circle (:func:`~dostudy.lti.discrete.is_schur`), the norm over the

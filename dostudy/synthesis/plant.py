@@ -13,7 +13,7 @@ partitioned plant (12)::
 
 with ``x = [x_p; x_W1; x_W2]``. All realizations built here are minimal and well
 scaled: a cascade of first/second-order sections in scaled coordinates (a raw
-companion form is badly conditioned on the HDD data, see FIELD-NOTES).
+companion form is badly conditioned on the HDD data).
 """
 
 from __future__ import annotations

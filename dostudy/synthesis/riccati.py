@@ -9,7 +9,7 @@ rank and ``D21`` of full row rank, so this module
 * regularizes the plant (:func:`regularize`: a fictitious sensor-noise input ``eps v`` on
   ``y`` and, if ``D12`` is rank deficient, a fictitious control penalty ``eps u``);
 * runs every ``sb10ad`` call in a forked child process with a timeout (``sb10ad`` can hang
-  forever on an ill-posed problem, see FIELD-NOTES) and raises :class:`RiccatiTimeoutError`;
+  forever on an ill-posed problem) and raises :class:`RiccatiTimeoutError`;
 * never trusts the reported gamma: each controller is rebuilt, the closed loop
   ``P.lft(K)`` (``u = K y``) is checked for stability and its norm recomputed with
   :func:`~dostudy.synthesis.hinfnorm.hinf_norm` (``control.hinfsyn`` reported gamma = 1.02 for

@@ -275,7 +275,7 @@ def hdd_design():
 
     m = hdd_models()
     W1, W2 = table2_weights()
-    # 5 % above the optimum: a well-conditioned Q (FIELD-NOTES); the default 0.1 % gave a Q
+    # 5 % above the optimum: a well-conditioned Q; the default 0.1 % gave a Q
     # with a pole at +6e11 rad/s during development
     return m, design_q(m.P_id, m.P_n, W1, W2, suboptimality=0.05)
 

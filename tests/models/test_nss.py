@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose
 from dostudy.errors import InvalidParameterError
 from dostudy.models import PACKAGE_DATA, load_nss_parameters, nss_loop_gains, nss_plants
 
-TP = 2.54e-7  # track pitch [m], facts sheet section 1
+TP = 2.54e-7  # track pitch [m], ``data/nss_hdd_benchmark.md`` sec. 1
 MASS = 1e-3  # [kg]
 
 
@@ -41,7 +41,7 @@ def v1():
 def test_dc_gain_of_the_nominal_model(v2):
     kp = 1.0 / (MASS * TP)
     expected = kp / (2 * math.pi * 90.0) ** 2
-    assert_allclose(expected, 1.231e4, rtol=1e-3)  # the facts sheet's rounded value
+    assert_allclose(expected, 1.231e4, rtol=1e-3)  # the benchmark reading's rounded value (sec. 2)
     assert_allclose(complex(v2.P_n(0)).real, expected, rtol=1e-12, atol=0)
     assert v2.P_n.nstates == 2 and v2.P_f.nstates == 14
 

@@ -1,6 +1,6 @@
 """The HDD DO on a sampled servo (``dostudy.studies.hdd.sampled``): routes, targets, truth.
 
-Issue 10's target: the direct discrete design at 26.4 kHz with one sample of delay gives a stable
+The target: the direct discrete design at 26.4 kHz with one sample of delay gives a stable
 loop, a PES better than without DO, and a C_DO with every pole inside ``|z| < 1 - 1e-6``.  Every
 reading is checked against an independent computation (the realized loop against the designed
 one, the Lyapunov variance against the spectrum, the discrete loop against the continuous plant).

@@ -61,8 +61,8 @@ def test_hdd_gamma_is_the_weighted_peak(hdd):
 
 
 def test_hdd_pinned_gamma_independently(hdd):
-    # sources: the optimum 3.0858 is the verified Riccati reference at eps = 1e-5 (FIELD-NOTES,
-    # data/benchmarks/synthesis.md; the LMI gamma_opt is 3.0859); design_q's default design,
+    # sources: the optimum 3.0858 is the verified Riccati reference at eps = 1e-5
+    # (data/benchmarks/synthesis.md; the LMI gamma_opt is 3.0859); design_q's default design,
     # with the stable-Q preference, is 3.0920 (notebook 02: "verified gamma 3.092"), which is
     # 0.20 % above the optimum (the unconstrained LMI design, 0.1 %, is pinned in test_lmi.py)
     m, W1, W2, d = hdd

@@ -1,4 +1,4 @@
-"""``design_q`` in discrete time (issue 10, item 3): the HDD at 20-100 kHz, bad inputs, Theorem 1 property.
+"""``design_q`` in discrete time: the HDD at 20-100 kHz, bad inputs, Theorem 1 property.
 
 The Q filter is designed in ``z``: ``P_id``, ``P_n`` sampled by ``zoh_with_delay``, the weights by
 ``discretize_weight`` (prewarped Tustin at Table 2's omega_B*), ``P = P_id,d P_n,d^-1``, eq. (12)
@@ -76,8 +76,8 @@ def _unit_circle_peak(P_id_d, P_n_d, Q, W1d, W2d, n: int = 6000) -> float:
 HDD_CASES = [(1 / DT_26K, 0.0, "exact"), (1 / DT_26K, 0.5, "exact"), (1 / DT_26K, 0.5, "allpass"),
              (1 / DT_26K, 1.0, "exact")] + [(f, d, "exact") for f in (20e3, 50e3, 100e3) for d in (0.0, 1.0)]
 
-#: verified gamma of the cases above (the Riccati route of hinfsyn; measured, see the report of
-#: issue 10 item 3): at whole-sample delays P_id,d and P_n,d share the z^-n, so 0 and 1 sample agree
+#: verified gamma of the cases above (the Riccati route of hinfsyn; measured):
+#: at whole-sample delays P_id,d and P_n,d share the z^-n, so 0 and 1 sample agree
 HDD_GAMMA = {(26.4, 0.0, "exact"): 2.91162, (26.4, 0.5, "exact"): 1046.104, (26.4, 0.5, "allpass"): 3.12604,
              (26.4, 1.0, "exact"): 2.91162, (20.0, 0.0, "exact"): 2.60344, (20.0, 1.0, "exact"): 2.60344,
              (50.0, 0.0, "exact"): 3.11523, (50.0, 1.0, "exact"): 3.11523, (100.0, 0.0, "exact"): 3.13006,

@@ -1,4 +1,4 @@
-"""Discrete-time synthesis (issue 9, item 4): the plant of eq. (12) in z, the sb10dd route, the entry point.
+"""Discrete-time synthesis: the plant of eq. (12) in z, the sb10dd route, the entry point.
 
 The discrete HDD problem is the one of ``benchmarks/synthesis_bench.py`` (:func:`hdd_discrete`): ``P``
 by ZOH at 26.4 kHz (37.88 us) and 50 kHz, the Table 2 weights by Tustin prewarped at their omega_B*

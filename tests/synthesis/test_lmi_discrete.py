@@ -1,4 +1,4 @@
-"""The discrete-time LMI route (issue 9, item 4): :func:`dostudy.synthesis.lmi.hinfsyn_lmi_discrete`.
+"""The discrete-time LMI route: :func:`dostudy.synthesis.lmi.hinfsyn_lmi_discrete`.
 
 References that do not come from the route itself: an optimum computed by hand (a plant the control
 cannot act on), the same problem mapped to continuous time by the exact bilinear map
@@ -171,7 +171,7 @@ def test_hdd_against_the_bilinear_map(hdd, dt):
 @pytest.mark.parametrize("dt", RATES)
 def test_hdd_verified_gamma_within_0p2_percent_of_the_bilinear_map(hdd, dt):
     # measured: +7e-4, +7e-4 on the default kernel; at 50 kHz +5.5e-3 under Sandybridge (the ladder
-    # past its first levels): the LMI route's accuracy target (issue 18, item 3), not a CI gate
+    # past its first levels): the LMI route's accuracy target, not a CI gate
     G, r = hdd[dt]
     ref = _bilinear_optimum(G)
     assert ref * (1 - 1e-5) <= r.gamma <= ref * (1 + 2e-3)

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from benchmarks.synthesis_bench import random_case
 from dostudy.errors import InvalidParameterError, ReconstructionError
 from dostudy.lti.hinfnorm import hinf_norm, spectral_abscissa
+from dostudy.synthesis.examples import random_mixed_sensitivity
 from dostudy.synthesis.lmi import LmiOptions, hinfsyn_lmi
 from dostudy.synthesis.lmi.ipm import (
     IpmOptions,
@@ -30,7 +30,6 @@ from dostudy.synthesis.lmi.ipm import (
 from dostudy.synthesis.lmi.lmis import solve_projected_min_gamma
 from dostudy.synthesis.lmi.stages import minimize_gamma, scale
 from dostudy.synthesis.lmi.structured import gramian_balanced, structured_min_gamma
-from dostudy.synthesis.plant import GeneralizedPlant
 
 
 def _sym(a):
@@ -111,8 +110,7 @@ def test_options_are_validated():
 
 
 def _plant(n):
-    c = random_case(n)
-    return GeneralizedPlant.from_ss(c.P, nmeas=c.nmeas, ncon=c.ncon)
+    return random_mixed_sensitivity(n)
 
 
 @pytest.mark.parametrize("n", [6, 12])

@@ -1,4 +1,4 @@
-"""The LMI synthesis on the NSS HDD benchmark problem (issue 9, item 2).
+"""The LMI synthesis on the NSS HDD benchmark problem.
 
 ``P = P_f / P_n`` of the v2 benchmark plant (order 12, bi-proper: a regular problem) with the
 Table 2 weights: 16 states. The conditioning objective of the design solve stalls on it

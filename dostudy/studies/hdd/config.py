@@ -96,7 +96,7 @@ class StudyConfig:
         controller's ``|C|`` by at most ``cdo_excess_max_db`` [dB] (60 dB: a factor 1000 in
         the current commanded from sensor noise), and ``|C_DO|`` does not rise above 1 MHz.
     sampled_rates_hz : tuple of float
-        Sample rates of the sampled-servo comparison [Hz] (issue 10: 20, 26.4, 50, 100 kHz;
+        Sample rates of the sampled-servo comparison [Hz] (20, 26.4, 50, 100 kHz;
         26.4 kHz is the PES rate of the public NSS HDD benchmark).
     sampled_delays : tuple of float
         Input delays of that comparison [samples] (0, 1/2, 1).

@@ -454,7 +454,7 @@ class SampledTruth:
         The continuous head position between the samples [s], [rad].
     max_rel_diff : float
         ``max |y - y_discrete| / max |y|``: the discrete analysis at the sample instants
-        against the truth (issue 10: at most ``1e-9``).
+        against the truth (at most ``1e-9``).
     intersample_ratio : float
         ``max |y_fine| / max |y|``: how much larger the position gets between the samples.
     """

@@ -1,4 +1,6 @@
-"""The public NSS / IEEJ HDD benchmark (track following), facts sheet ``nss-hdd-benchmark.md``.
+"""The public NSS / IEEJ HDD benchmark (track following), ``data/nss_hdd_benchmark.md``.
+
+"Benchmark sec. N" / "sec. N" in this package are the sections of that page.
 
 * :mod:`.disturbances` -- the four disturbances (force, sensor noise, flutter, RRO), sec. 4;
 * :mod:`.loop` -- the loop as wired in ``SimTrackFollowing.mdl`` (sec. 5), lifted to one

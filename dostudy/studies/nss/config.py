@@ -1,7 +1,7 @@
 """Every number the NSS disturbance-observer designs choose, in one frozen :class:`NSSDOConfig`.
 
 The benchmark fixes the plants, the timing, the disturbances and the reference PID + notch
-controller (facts sheet ``nss-hdd-benchmark.md``); the paper (Kim & Suh 2020) fixes the shape of
+controller (``data/nss_hdd_benchmark.md``); the paper (Kim & Suh 2020) fixes the shape of
 the weights (eq. 2, Table 2).  Everything the DO designs on top of the reference controller
 choose lives here, with its unit and why.  Frequencies in [Hz].
 """

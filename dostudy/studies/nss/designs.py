@@ -3,7 +3,7 @@
 The DO's plant at ``Ts``
 ------------------------
 The DO runs at ``Ts`` on ``e = -PES`` in parallel with the PID, ahead of the notch chain at
-``Tu = Ts/2`` (facts sheet sec. 5): ``K_s = PID + C_DO``.  What it drives is the benchmark's
+``Tu = Ts/2`` (``data/nss_hdd_benchmark.md`` sec. 5): ``K_s = PID + C_DO``.  What it drives is the benchmark's
 multirate path, ZOH up-sampling -> notch chain at ``Tu`` -> loop gain -> plant at ``Tu`` with
 ``Td`` -> every second sample, an exact LTI at ``Ts`` (:func:`~.loop.lift`).  :func:`do_plant`
 returns it (through :func:`~.loop.build_case_loop`, the ``u_s -> y`` channel of its lifted

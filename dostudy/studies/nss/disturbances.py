@@ -1,4 +1,4 @@
-"""The four disturbances of the NSS / IEEJ HDD benchmark (facts sheet sec. 4).
+"""The four disturbances of the NSS / IEEJ HDD benchmark (``data/nss_hdd_benchmark.md`` sec. 4).
 
 * **Force** [A]: white, sampled at the plant-input period ``Tu = Ts/2``, added to the control
   current before the loop-gain block; per-sample sigma ``1e-4 sqrt(Ts/Tu)`` (the benchmark's
@@ -8,7 +8,7 @@
   ``H_i(s) = a_i 2 zeta_i w_i^2 / (s^2 + 2 zeta_i w_i s + w_i^2)``, ``a_i = A_i sqrt(2 Ts)``,
   each driven by its own unit-one-sided-PSD white sequence ``randn / sqrt(2 Ts)`` at
   ``Ty = Ts``, summed and added to the PES.  MATLAB's ``lsim`` of the continuous filters is
-  read as the exact zero-order-hold discretization at ``Ts`` (facts sheet sec. 9.2:
+  read as the exact zero-order-hold discretization at ``Ts`` (``data/nss_hdd_benchmark.md`` sec. 9.2:
   ``lsim`` may pick ZOH or FOH by itself; ZOH is the natural reading of a sampled white
   input).  The drive of filter ``i`` is then simply ``A_i randn``.
 * **RRO** [track]: three harmonics of the 120 Hz rotation with uniform random phases plus the
@@ -19,7 +19,7 @@ benchmark's 1 (force), 2 (sensor), 3 (flutter), 4 (RRO), and draws from
 :func:`numpy.random.default_rng`.  MATLAB's legacy ``randn('state', s)`` / ``rand('state', s)``
 streams cannot be reproduced in numpy, and the benchmark's stored realizations
 (``mainDistData.mat``) are missing from its repository, so the realizations here are
-statistically equivalent, not sample-identical, to the MATLAB ones (facts sheet sec. 9.1).
+statistically equivalent, not sample-identical, to the MATLAB ones (``data/nss_hdd_benchmark.md`` sec. 9.1).
 
 The parameters live in the shipped ``data/nss_hdd_disturbances.toml`` and
 ``data/nss_hdd_rro.txt``.
@@ -101,7 +101,7 @@ def _seed(name: str, value) -> int:
 
 @dataclass(frozen=True, eq=False)
 class DisturbanceParameters:
-    """Disturbance models of the benchmark (facts sheet sec. 4; frozen, validated).
+    """Disturbance models of the benchmark (``data/nss_hdd_benchmark.md`` sec. 4; frozen, validated).
 
     Attributes
     ----------
@@ -256,7 +256,7 @@ def _length(name: str, n) -> int:
 
 def force_disturbance(n_input_samples: int, sample_time: float, input_sample_time: float,
                       sigma_at_ts: float = 1e-4, *, seed: int = 1) -> np.ndarray:
-    """White force disturbance at the plant-input period ``Tu`` [A] (facts sheet sec. 4).
+    """White force disturbance at the plant-input period ``Tu`` [A] (``data/nss_hdd_benchmark.md`` sec. 4).
 
     ``whitenoise(N, Tu) * sigma_at_ts * sqrt(2 Ts)`` = ``randn * sigma_at_ts * sqrt(Ts / Tu)``:
     the same one-sided PSD ``sigma_at_ts^2 2 Ts`` [A^2/Hz] as a sigma-``sigma_at_ts`` sequence at
@@ -331,7 +331,7 @@ def flutter_disturbance(n_samples: int, params: DisturbanceParameters, sample_ti
 
 def rro_revolution(params: DisturbanceParameters, sample_time: float, *, seed: int = 4
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """One revolution of RRO [track] and the harmonics' phases [rad] (facts sheet sec. 4).
+    """One revolution of RRO [track] and the harmonics' phases [rad] (``data/nss_hdd_benchmark.md`` sec. 4).
 
     ``r[k] = sum_h A_h sin(2 pi h f_rot k Ts + phi_h) + RROSequence[k]``, ``k = 0 .. sectors-1``,
     ``f_rot = 1 / (sectors Ts)`` (120 Hz), ``phi_h = 2 pi U(0, 1)`` drawn in harmonic order.
@@ -405,7 +405,7 @@ def generate_disturbances(params: DisturbanceParameters | None = None, timing: N
                           seed_sensor: int | None = None, seed_flutter: int | None = None,
                           seed_rro: int | None = None, scale_force: float = 1.0, scale_sensor: float = 1.0,
                           scale_flutter: float = 1.0, scale_rro: float = 1.0) -> Disturbances:
-    """The four disturbances over ``revolutions`` revolutions (facts sheet sec. 4).
+    """The four disturbances over ``revolutions`` revolutions (``data/nss_hdd_benchmark.md`` sec. 4).
 
     Parameters
     ----------

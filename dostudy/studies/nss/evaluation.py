@@ -1,4 +1,4 @@
-"""The benchmark's PES metrics (``evperf.m``, ``PES_PlotTD.m``; facts sheet sec. 6) and exact counterparts.
+"""The benchmark's PES metrics (``evperf.m``, ``PES_PlotTD.m``; benchmark sec. 6) and exact counterparts.
 
 Simulated metrics (:func:`evaluate_pes`):
 
@@ -47,7 +47,7 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class PESMetrics:
-    """The benchmark's metrics of one PES record (facts sheet sec. 6).
+    """The benchmark's metrics of one PES record (benchmark sec. 6).
 
     Attributes
     ----------
@@ -93,7 +93,7 @@ def first_kept_sample(n_samples: int, sample_time: float, discard_s: float = 10e
 
 
 def evaluate_pes(pes, sample_time: float, *, discard_s: float = 10e-3, sectors: int = 220) -> PESMetrics:
-    """RPE, RPEpp, NRPE 3 sigma and TPEpp of a PES record [track] (facts sheet sec. 6).
+    """RPE, RPEpp, NRPE 3 sigma and TPEpp of a PES record [track] (benchmark sec. 6).
 
     Parameters
     ----------
@@ -174,7 +174,7 @@ class StationaryVariance:
 
 
 def stationary_pes_variance(case: CaseLoop, params: DisturbanceParameters) -> StationaryVariance:
-    """Exact stationary variance of the random PES of a stable linear case (facts sheet sec. 4, 6).
+    """Exact stationary variance of the random PES of a stable linear case (benchmark sec. 4, 6).
 
     Channels (independent): the force, ``M`` white inputs of sigma ``sigma_F sqrt(Ts/Tu)`` [A];
     the sensor noise, white sigma ``sigma_n`` at the PES; the flutter, the nine ZOH filters

@@ -1,6 +1,6 @@
 """The track-following loop of ``SimTrackFollowing.mdl``, lifted to one closed loop at ``Ts`` (sec. 5).
 
-Wiring (facts sheet sec. 5; ``M = Ts/Tu = 2`` fast steps per PES sample)::
+Wiring (``data/nss_hdd_benchmark.md`` sec. 5; ``M = Ts/Tu = 2`` fast steps per PES sample)::
 
     e[k] = -PES[k]                                          (Sum "|+-", reference 0)
     u_s  = K_s(z) e            slow controller at Ts         (the PID; later PID + DO)

@@ -1,4 +1,4 @@
-"""Classical margins of the lifted NSS loop on the unit circle at ``Ts`` (facts sheet sec. 5).
+"""Classical margins of the lifted NSS loop on the unit circle at ``Ts`` (benchmark sec. 5).
 
 The benchmark's loop is discrete, ``L(z) = K_s(z) G(z)`` at ``Ts`` (:class:`~.loop.CaseLoop`).
 Its margins come from the package's one margin engine, :func:`dostudy.lti.margins.loop_margins`,

@@ -48,7 +48,7 @@ REFERENCE_FILE = "nss_reference_controller.toml"
 
 @dataclass(frozen=True)
 class NotchFilter:
-    """One notch of the reference design (companion-form coefficients, facts sheet sec. 7)."""
+    """One notch of the reference design (companion-form coefficients, benchmark sec. 7)."""
 
     name: str
     a1: float

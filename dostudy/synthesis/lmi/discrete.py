@@ -1,4 +1,4 @@
-"""The discrete-time LMI route: :func:`hinfsyn_lmi_discrete` (issue 9, item 4).
+"""The discrete-time LMI route: :func:`hinfsyn_lmi_discrete`.
 
 H-infinity output feedback of a discrete-time generalized plant (``dt > 0`` or ``dt=True``),
 with no rank assumption on ``D12`` / ``D21`` (the discrete HDD problem has ``D21 = 0``). The

@@ -1,6 +1,7 @@
-"""Tests of dostudy.studies.nss.disturbances (facts sheet sec. 4).
+"""Tests of dostudy.studies.nss.disturbances (benchmark sec. 4).
 
-Oracles: the facts sheet's numbers, ``numpy.random.default_rng`` with the named seeds, the
+Oracles: the benchmark's numbers (``data/nss_hdd_benchmark.md``), ``numpy.random.default_rng`` with the
+named seeds, the
 continuous flutter filters' frequency response (python-control), exact stationary variances by
 discrete Lyapunov equations with Bartlett standard errors, and the DFT of one RRO revolution.
 """
@@ -28,7 +29,7 @@ def test_shipped_parameters_are_the_facts_sheet_values(dist_params):
     assert p.seeds == {"force": 1, "sensor_noise": 2, "flutter": 3, "rro": 4}
     assert_allclose(p.flutter_frequency_hz, [750, 780, 900, 1020, 1080, 1230, 1800, 3000, 5000], rtol=0)
     assert_allclose(p.rro_amplitude, [0.15, 0.03, 0.006], rtol=0)
-    # facts sheet sec. 4: mean 0.00191, std 0.01440, min -0.0396, max 0.0528 track (computed)
+    # benchmark sec. 4: mean 0.00191, std 0.01440, min -0.0396, max 0.0528 track (computed)
     seq = p.rro_sequence
     assert_allclose([seq.mean(), seq.std(), seq.min(), seq.max()], [0.00191, 0.01440, -0.0396, 0.0528],
                     atol=5e-5)
@@ -73,7 +74,7 @@ def test_flutter_variance_matches_its_lyapunov_value(full_disturbances, dist_par
     for amp, filt in zip(dist_params.flutter_amplitude, dm.flutter_filters(dist_params, TS), strict=True):
         systems.append((filt.A, filt.B * amp, filt.C, filt.D * amp))
     var, se = variance_and_standard_error(systems, d.flutter.size)
-    # the facts sheet's continuous estimate: total sigma ~ 0.017 track
+    # the continuous estimate of the benchmark reading (sec. 4): total sigma ~ 0.017 track
     assert_allclose(math.sqrt(var), 0.017, rtol=0.03)
     kept = d.flutter[2000:]  # the slowest filter (5 kHz, zeta 0.002) forgets its zero start in ~2000 samples
     assert abs(kept.var() - var) < 4 * se, (kept.var(), var, se)

@@ -1,4 +1,4 @@
-"""Tests of dostudy.studies.nss.evaluation (facts sheet sec. 6, 9.3).
+"""Tests of dostudy.studies.nss.evaluation (``data/nss_hdd_benchmark.md`` sec. 6, 9.3).
 
 Oracles: explicit per-sector loops with :mod:`statistics` (N - 1 normalization) on synthetic
 records; for the simulated loop, the exact stationary variance of every random channel from

@@ -1,8 +1,8 @@
 """Tests of dostudy.studies.nss.reference: the PID + notch design (sec. 7) and evaluate_cases (sec. 6).
 
-Oracles: the facts sheet's computed column (notch zero frequencies and depths, PID zeros and
-response at 1 kHz), python-control's series connection and frequency response, single-case
-evaluations, and the exact stationary NRPE of every case.
+Oracles: an independent reading of the benchmark's parameters (its computed notch zero
+frequencies and depths, PID zeros and response at 1 kHz), python-control's series connection and
+frequency response, single-case evaluations, and the exact stationary NRPE of every case.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from tests.studies.nss.conftest import make_case
 TS = 60 / 7200 / 220
 TC = TS / 2
 
-# facts sheet sec. 7, column "zero freq. / notch min. (computed)"
+# ``data/nss_hdd_benchmark.md`` sec. 7, column "zero freq. / notch min. (computed)"
 FACTS_NOTCH = {"NF_4100": (4094, -10.0, 4103), "NF_5000": (5002, -20.0, 5002),
                "NF_8200": (8195, -20.0, 8200), "NF_12300": (12294, -20.0, 12300)}
 
@@ -66,7 +66,7 @@ def test_pid_matches_the_facts_sheet():
     num, den = pid.num[0][0], pid.den[0][0]
     assert_allclose(num * 1665, [72.0, -141.95, 70.0], rtol=1e-12)
     assert_allclose(den, [1.0, -1.0, 0.0], rtol=0)
-    # the facts sheet gives 5 decimals
+    # that reading gives 5 decimals
     assert_allclose(np.sort_complex(pid.zeros()), [0.98576 - 0.02218j, 0.98576 + 0.02218j], atol=1e-5)
     c1k = pid(np.exp(2j * math.pi * 1000 * TS))
     assert_allclose(20 * math.log10(abs(c1k)), -39.9, atol=0.05)

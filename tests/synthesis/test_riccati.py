@@ -126,7 +126,7 @@ class TestRiccatiHinfsyn:
         assert_allclose(b.gamma, a.gamma, rtol=2e-3, atol=0)
 
     def test_slicot_search_reported_gamma_can_be_wrong(self, hdd_plant):
-        # FIELD-NOTES: control.hinfsyn reports ~1.02 on this regularized problem; the
+        # measured: control.hinfsyn reports ~1.02 on this regularized problem; the
         # result must carry the verified norm, not the reported one.
         r = riccati_hinfsyn(regularize(hdd_plant, 1e-2), search="slicot")
         Preg = regularize(hdd_plant, 1e-2).sys

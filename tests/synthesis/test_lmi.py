@@ -12,6 +12,7 @@ from numpy.testing import assert_allclose
 from dostudy.errors import InvalidParameterError, NotStabilizableError, SynthesisError, VerificationError
 from dostudy.lti.hinfnorm import hinf_norm
 from dostudy.models import table2_weights
+from dostudy.synthesis.examples import random_mixed_sensitivity
 from dostudy.synthesis.lmi import (
     OPTION_NAMES,
     REGULAR_SUBOPTIMALITY,
@@ -67,7 +68,7 @@ def test_hdd_verified_and_consistent(hdd_plant, hdd_result):
 
 def test_hdd_gamma_pinned(hdd_result):
     # source: the optimum of the singular HDD problem, 3.0858, from the verified Riccati sweep
-    # (eps -> 0, every controller verified on the original plant; FIELD-NOTES and
+    # (eps -> 0, every controller verified on the original plant;
     # data/benchmarks/synthesis.md: 3.08510 at eps = 1e-6, 3.0858 at 1e-5).  Needs neither
     # slycot nor dkpy: a sign error in eq. (12) (gamma 89.4) or a 1 % weight change fails here.
     assert 3.0858 * (1 - 2e-3) <= hdd_result.gamma_opt <= 3.0858 * (1 + 2e-3)
@@ -78,7 +79,7 @@ def test_hdd_gamma_pinned(hdd_result):
 
 @pytest.mark.lmi_accuracy
 def test_hdd_verified_gamma_within_0p2_percent(hdd_result):
-    # the accuracy target of the LMI ladder near the singular optimum (issue 18, item 3): met on the
+    # the accuracy target of the LMI ladder near the singular optimum: met on the
     # default kernel (3.09193, +0.20 %), missed under Sandybridge (3.09215, +0.21 %: the design solve
     # at 0.1 % above gamma_opt ends in solver_error and the ladder takes the next level)
     assert 3.0858 * (1 - 2e-3) <= hdd_result.gamma <= 3.0858 * (1 + 2e-3)
@@ -253,10 +254,7 @@ def test_require_stable_controller(hdd_plant, hdd_result):
 
 def test_24_state_regular_plant_matches_riccati():
     # a regular mixed-sensitivity plant of the synthesis benchmark (24 states): large-problem defaults
-    from benchmarks.synthesis_bench import random_case
-
-    case = random_case(24)
-    G = GeneralizedPlant.from_ss(case.P, nmeas=case.nmeas, ncon=case.ncon)
+    G = random_mixed_sensitivity(24)
     assert G.n == 24
     r = hinfsyn_lmi(G)
     assert r.info["large_problem"] and r.info["regular"]
