@@ -32,8 +32,8 @@ import numpy as np
 from scipy import linalg, signal
 
 from .errors import InvalidParameterError, ModelError, SimulationError
+from .lti.balance import diagonal_balance
 from .lti.convert import as_ss
-from .lti.realize import diagonal_balance
 from .lti.sampling import hold_exponentials
 from .lti.sections import cascade_sections, unit_circle_response
 from .validation import check_positive

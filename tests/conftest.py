@@ -2,7 +2,7 @@
 
 The test folders mirror the package (``tests/lti/`` for ``dostudy/lti/`` ...); ``tests/tools/``
 tests the repository's ``tools/`` and imports it as the package ``tools`` (``from
-tools.book_paths import ...``), which needs the repository root on ``sys.path`` also when
+tools.viewer import ...``), which needs the repository root on ``sys.path`` also when
 pytest is started as ``.venv/bin/pytest`` rather than ``python -m pytest``.
 """
 

@@ -262,3 +262,143 @@ def test_no_module_is_longer_than_600_lines_without_saying_why():
         f"('{LONG_MODULE_REASON} ...') or are split",
         too_long,
     )
+
+
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def private_uses(tree: ast.AST, importer: str | None, is_package: bool) -> list[tuple[int, str]]:
+    """``(line, text)`` of every private name of another dostudy module this code reaches:
+    ``from dostudy.x import _y`` and ``m._y`` with ``m`` bound by an import of a dostudy module.
+    ``importer`` is the importing module (``None``: a notebook, which has no relative imports)."""
+    found: list[tuple[int, str]] = []
+    bound: dict[str, str] = {}  # local name -> dostudy module
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.split(".")[0] == PACKAGE:
+                    bound[a.asname or a.name.split(".")[0]] = a.name if a.asname else PACKAGE
+        elif isinstance(node, ast.ImportFrom):
+            if node.level and importer is None:
+                continue
+            source = (resolve_from(ast.ImportFrom(module=node.module, names=[ast.alias(name="*")],
+                                                  level=node.level), importer, is_package)[0]
+                      if node.level else (node.module or ""))
+            if source.split(".")[0] != PACKAGE or source == "__future__":
+                continue
+            for a in node.names:
+                if _is_private(a.name):
+                    found.append((node.lineno, f"from {source} import {a.name}"))
+                elif is_package_module(f"{source}.{a.name}"):
+                    bound[a.asname or a.name] = f"{source}.{a.name}"
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                and node.value.id in bound and _is_private(node.attr) and bound[node.value.id] != importer):
+            found.append((node.lineno, f"{node.value.id}.{node.attr} ({bound[node.value.id]})"))
+    return found
+
+
+def notebook_code(path: Path) -> str:
+    """The code cells of a notebook, IPython magics and shell lines blanked (line numbers kept)."""
+    import json
+
+    cells = [c for c in json.loads(path.read_text(encoding="utf-8"))["cells"] if c["cell_type"] == "code"]
+    lines = []
+    for c in cells:
+        for line in "".join(c["source"]).splitlines():
+            lines.append("" if line.lstrip().startswith(("%", "!")) else line)
+        lines.append("")
+    return "\n".join(lines)
+
+
+def test_no_private_name_crosses_a_module_boundary():
+    """A module uses another module's public names only; private helpers shared between modules
+    (the discrete Riccati route reached into six of the continuous one's) are made public where
+    they live, so that a reader sees what the module offers."""
+    bad = []
+    for path in module_files():
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        for lineno, text in private_uses(tree, module_name(path), path.name == "__init__.py"):
+            bad.append(f"{path.relative_to(REPO_DIR)}:{lineno}: {text}")
+    assert not bad, report("no private name of another dostudy module is imported or used", bad)
+
+
+def test_notebooks_use_public_names_and_the_installed_package():
+    """The notebooks are narratives over the installed package: no private names, no ``sys.path``."""
+    bad = []
+    for path in sorted((REPO_DIR / "notebooks").glob("*.ipynb")):
+        code = notebook_code(path)
+        tree = ast.parse(code, filename=str(path))
+        bad += [f"{path.name}: {text}" for _, text in private_uses(tree, None, False)]
+        bad += [f"{path.name}: sys.path is changed" for node in ast.walk(tree)
+                if isinstance(node, ast.Attribute) and node.attr == "path"
+                and isinstance(node.value, ast.Name) and node.value.id in ("sys", "_sys")]
+    assert not bad, report("notebooks import public dostudy names of the installed package only", bad)
+
+
+@pytest.mark.parametrize(("code", "expected"), [
+    ("from dostudy.studies.hdd import sampled\nsampled._base()",
+     ["sampled._base (dostudy.studies.hdd.sampled)"]),
+    ("from dostudy.studies.nss.designs import _plants", ["from dostudy.studies.nss.designs import _plants"]),
+    ("import dostudy.synthesis.riccati as R\nR._mats(1)", ["R._mats (dostudy.synthesis.riccati)"]),
+    ("from dostudy import errors as _errors\n_errors.DostudyError", []),
+    ("import numpy as np\nnp._core", []),
+    ("from dostudy.studies.hdd import sampled\nsampled.__doc__", []),
+])
+def test_the_private_name_rule_sees_imports_and_attributes(code, expected):
+    assert [t for _, t in private_uses(ast.parse(code), None, False)] == expected
+
+
+def import_cycles(edges: list[tuple[str, str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan) of an import graph."""
+    graph: dict[str, set[str]] = {}
+    for a, b in edges:
+        graph.setdefault(a, set()).add(b)
+        graph.setdefault(b, set())
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_cycle_inside_a_sub_package():
+    """Modules of one sub-package import each other in one direction (imports inside functions
+    count: a cycle dodged by a late import is still a cycle), so each can be read bottom-up."""
+    edges = [(i.module, i.target) for i in INTERNAL
+             if i.module != i.target and i.module.rsplit(".", 1)[0] == i.target.rsplit(".", 1)[0]]
+    cycles = import_cycles(edges)
+    assert not cycles, report("no import cycle between the modules of one sub-package",
+                              [" <-> ".join(c) for c in cycles])
+
+
+def test_the_cycle_finder_sees_a_cycle_of_three():
+    assert import_cycles([("a", "b"), ("b", "c"), ("c", "a"), ("c", "d")]) == [["a", "b", "c"]]
+    assert import_cycles([("a", "b"), ("b", "c")]) == []

@@ -12,8 +12,9 @@ import control
 import numpy as np
 
 from ..errors import InvalidParameterError, ModelError
+from ..lti.balance import diagonal_balance
 from ..lti.convert import as_siso_tf, relative_degree, tf_coefficients
-from ..lti.realize import diagonal_balance, row_realization
+from ..lti.realize import row_realization
 from ..models.classify import classify
 from ..synthesis.loop_shift import shifted_q, shifted_q_polynomials
 from ..validation import check_positive

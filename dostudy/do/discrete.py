@@ -36,9 +36,10 @@ import control
 import numpy as np
 
 from ..errors import ImproperModelError, InvalidParameterError, ModelError, TimeBaseError
+from ..lti.balance import diagonal_balance
 from ..lti.convert import as_siso_tf, check_time_bases, ss_matrices, tf_coefficients
 from ..lti.freqresp import freqresp
-from ..lti.realize import companion_realization, diagonal_balance, minimal_realization, row_realization
+from ..lti.realize import companion_realization, minimal_realization, row_realization
 from ..models.classify import ModelType, classify
 from ..synthesis.loop_shift import shifted_q
 from .compensator import CompensatorSpec

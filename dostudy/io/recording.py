@@ -30,8 +30,8 @@ Conventions
   ``recording_id``, whole arrays through ``send_columns``, and ``disconnect()`` to
   write the footer; the file appears atomically (written to a temporary name first).
 
-Where the book keeps them and how its viewer is staged is book tooling: ``tools/book_paths.py``
-and ``tools/viewer.py`` in the repository, not part of the package.
+Where the book keeps them is :mod:`dostudy.io.book`; how its viewer is staged is book tooling
+(``tools/viewer.py`` in the repository, not part of the package).
 
 This module is longer than 600 lines because the writers and the reader share one entity-path,
 layout and blueprint convention that must stay in one place (about 720 lines, half docstrings);

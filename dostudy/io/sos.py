@@ -33,7 +33,7 @@ import control
 import numpy as np
 
 from ..errors import ExportError, ImproperModelError, InvalidParameterError, ModelError, NotSISOError
-from ..lti.realize import balance_arrays
+from ..lti.balance import balance_arrays
 from ..lti.sections import cascade_response, cascade_sections, peak_scale_sections, unit_circle_response
 from ..validation import check_positive
 

@@ -17,8 +17,8 @@ import control
 import numpy as np
 
 from ..errors import InvalidParameterError, NotSISOError
+from .balance import balance_arrays
 from .convert import as_siso_tf, ss_matrices, tf_coefficients, time_base
-from .realize import balance_arrays
 from .sections import unit_circle_response
 
 __all__ = ["FrequencyEvaluator", "freqresp", "phase_deg"]

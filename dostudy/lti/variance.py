@@ -10,7 +10,7 @@ discretization of a continuous loop, or the sampled loop itself) and the NSS ben
 NRPE (one equation per disturbance channel) are both this computation.
 
 The state is first scaled by the exact diagonal balancing of dostudy
-(:func:`~dostudy.lti.realize.balance_arrays`, powers of 2): a servo loop's states span many decades
+(:func:`~dostudy.lti.balance.balance_arrays`, powers of 2): a servo loop's states span many decades
 ([track], [track/s], controller states) and unscaled the Lyapunov solution of the NSS loop loses
 about five digits (residual 1e-8 instead of 1e-15).
 """
@@ -24,7 +24,7 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import InvalidParameterError
-from .realize import balance_arrays
+from .balance import balance_arrays
 
 __all__ = ["output_variance", "white_noise_variance"]
 

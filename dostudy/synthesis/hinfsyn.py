@@ -99,9 +99,9 @@ from ..errors import (
     SynthesisError,
     VerificationError,
 )
+from ..lti.balance import balance_arrays
 from ..lti.discrete import equivalent_abscissa, is_schur, sigma_max_unit_circle, spectral_radius
 from ..lti.hinfnorm import hinf_norm, sigma_max, spectral_abscissa
-from ..lti.realize import balance_arrays
 from .lmi import LmiOptions, hinfsyn_lmi, hinfsyn_lmi_discrete, make_options
 from .lmi.options import is_regular
 from .plant import GeneralizedPlant

@@ -44,8 +44,8 @@ from ..errors import (
     RiccatiTimeoutError,
     RiccatiVerificationError,
 )
+from ..lti.balance import balance_arrays
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
-from ..lti.realize import balance_arrays
 from .loop_shift import unshift_controller
 from .plant import GeneralizedPlant
 
@@ -65,7 +65,8 @@ DEFAULT_TIMEOUT = 30.0
 _SLYCOT_HINT = "pip install slycot==0.7.1 (or: pip install 'dostudy[riccati]')"
 
 
-def _require_slycot():
+def require_slycot():
+    """SLICOT's ``sb10ad`` (raises :class:`~dostudy.errors.OptionalDependencyError` without slycot)."""
     try:
         import slycot  # noqa: F401
         from slycot import sb10ad
@@ -79,7 +80,8 @@ def _require_slycot():
 # --------------------------------------------------------------------------------------
 # plant handling
 # --------------------------------------------------------------------------------------
-def _plant_ss(P, nmeas, ncon, *, discrete: bool | None = False) -> tuple[control.StateSpace, int, int]:
+def plant_state_space(P, nmeas, ncon, *,
+                      discrete: bool | None = False) -> tuple[control.StateSpace, int, int]:
     """Accept a ``control.StateSpace`` or a ``GeneralizedPlant``; check the partition.
 
     ``discrete``: False (default) requires a continuous-time plant, True a discrete-time one
@@ -121,7 +123,8 @@ def _plant_ss(P, nmeas, ncon, *, discrete: bool | None = False) -> tuple[control
     return sys, nmeas, ncon
 
 
-def _mats(sys):
+def controller_matrices(sys):
+    """``(A, B, C, D)`` of a state-space system as 2-D float arrays of its shape (0 states kept)."""
     n, m, p = sys.nstates, sys.ninputs, sys.noutputs
     A = np.asarray(sys.A, dtype=float).reshape(n, n)
     B = np.asarray(sys.B, dtype=float).reshape(n, m)
@@ -177,8 +180,8 @@ def regularize(P, eps: float, nmeas: int | None = None, ncon: int | None = None,
     for nm, opt in (("sensor", sensor), ("control_penalty", control_penalty)):
         if opt not in ("auto", True, False):
             raise InvalidParameterError(f"{nm} must be 'auto', True or False, got {opt!r}")
-    sys, ny, nu = _plant_ss(P, nmeas, ncon, discrete=None)
-    A, B, C, D = _mats(sys)
+    sys, ny, nu = plant_state_space(P, nmeas, ncon, discrete=None)
+    A, B, C, D = controller_matrices(sys)
     n = A.shape[0]
     nw, nz = B.shape[1] - nu, C.shape[0] - ny
     D12, D21 = D[:nz, nw:], D[nz:, :nw]
@@ -213,7 +216,7 @@ def regularize(P, eps: float, nmeas: int | None = None, ncon: int | None = None,
     return out
 
 
-def _check_regular(D, nu: int, ny: int, rank_tol: float, routine: str) -> None:
+def check_regular(D, nu: int, ny: int, rank_tol: float, routine: str) -> None:
     """Raise :class:`RiccatiError` unless ``D12`` has full column rank and ``D21`` full row rank."""
     nw, nz = D.shape[1] - nu, D.shape[0] - ny
     for name, M, k in (("D12", D[:nz, nw:], nu), ("D21", D[nz:, :nw], ny)):
@@ -250,7 +253,7 @@ def _solve_child(A, B, C, D, nmeas, ncon, gamma, search, freq_scale, rtol, verif
 
     Returns a dict with the best verified controller (matrices in unscaled time).
     """
-    sb10ad = _require_slycot()
+    sb10ad = require_slycot()
     n, m = B.shape
     p = C.shape[0]
     sys = control.ss(A, B, C, D)
@@ -283,7 +286,7 @@ def _solve_child(A, B, C, D, nmeas, ncon, gamma, search, freq_scale, rtol, verif
     elif gamma is not None:  # suboptimal controller at the given level
         chosen = attempt(gamma, 4)
     else:  # verified bisection on gamma (job=4 at each level)
-        chosen = _verified_bisection(lambda g: attempt(g, 4), lambda: best, rtol, verify_rtol, gamma_max)
+        chosen = verified_bisection(lambda g: attempt(g, 4), lambda: best, rtol, verify_rtol, gamma_max)
         if "error" in chosen:
             return dict(chosen, error=chosen["error"] + last_error, calls=calls)
     solve_time = time.perf_counter() - t0
@@ -292,7 +295,7 @@ def _solve_child(A, B, C, D, nmeas, ncon, gamma, search, freq_scale, rtol, verif
     return dict(chosen, calls=calls, solve_time=solve_time)
 
 
-def _verified_bisection(attempt, best, rtol, verify_rtol, gamma_max) -> dict:
+def verified_bisection(attempt, best, rtol, verify_rtol, gamma_max) -> dict:
     """Verified bisection on gamma (runs in the child): the level of least accepted gamma.
 
     ``attempt(g)`` computes and verifies the central controller at ``g`` (a record dict, or
@@ -329,7 +332,7 @@ def _child_entry(conn, args, target=None):
         conn.close()
 
 
-def _run_guarded(args, timeout, *, target=None, routine: str = "sb10ad"):
+def run_guarded(args, timeout, *, target=None, routine: str = "sb10ad"):
     """Run :func:`_solve_child` (or ``target``) in a forked process; kill it after ``timeout`` [s]."""
     methods = mp.get_all_start_methods()
     ctx = mp.get_context("fork" if "fork" in methods else "spawn")
@@ -478,8 +481,8 @@ def riccati_hinfsyn(
     InvalidParameterError, ModelError
         Bad arguments.
     """
-    _require_slycot()
-    sys, ny, nu = _plant_ss(P, nmeas, ncon)
+    require_slycot()
+    sys, ny, nu = plant_state_space(P, nmeas, ncon)
     for nm, v, lo_ok in (("timeout", timeout, 0.0), ("freq_scale", freq_scale, 0.0),
                          ("gamma_max", gamma_max, 0.0)):
         if not (math.isfinite(v) and v > lo_ok):
@@ -493,15 +496,15 @@ def riccati_hinfsyn(
             f"need 0 < rtol < 0.5 and 0 <= verify_rtol < 0.5, got {rtol}, {verify_rtol}"
         )
     t0 = time.perf_counter()
-    A, B, C, D = _mats(sys)
+    A, B, C, D = controller_matrices(sys)
     if check_rank:
-        _check_regular(D, nu, ny, rank_tol, "sb10ad")
+        check_regular(D, nu, ny, rank_tol, "sb10ad")
     D22 = D[-ny:, -nu:].copy()
     shifted = bool(loop_shift and np.any(D22))
     Dsyn = D.copy()
     if shifted:
         Dsyn[-ny:, -nu:] = 0.0
-    res = _run_guarded((A, B, C, Dsyn, ny, nu, gamma, search, float(freq_scale), rtol, verify_rtol,
+    res = run_guarded((A, B, C, Dsyn, ny, nu, gamma, search, float(freq_scale), rtol, verify_rtol,
                         gamma_max), timeout)
     if "error" in res:
         raise RiccatiError(f"sb10ad found no stabilizing controller ({res['calls']} calls): {res['error']}")
@@ -664,7 +667,7 @@ def riccati_reference(
     RiccatiError
         No level produced a stabilizing verified controller.
     """
-    sys, ny, nu = _plant_ss(P, nmeas, ncon)
+    sys, ny, nu = plant_state_space(P, nmeas, ncon)
     eps_values = sorted((float(e) for e in eps_values), reverse=True)
     if not eps_values or not all(math.isfinite(e) and e > 0 for e in eps_values):
         raise InvalidParameterError(f"eps_values must be non-empty finite numbers > 0, got {eps_values!r}")

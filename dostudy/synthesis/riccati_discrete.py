@@ -38,9 +38,9 @@ import control
 import numpy as np
 
 from ..errors import InvalidParameterError, ReconstructionError, RiccatiError, RiccatiVerificationError
+from ..lti.balance import balance_arrays
 from ..lti.discrete import equivalent_abscissa, is_schur, sample_time, spectral_radius
 from ..lti.hinfnorm import hinf_norm
-from ..lti.realize import balance_arrays
 from . import riccati as _R
 from .loop_shift import unshift_controller
 
@@ -48,7 +48,7 @@ __all__ = ["DiscreteRiccatiResult", "riccati_hinfsyn_discrete"]
 
 
 def _require_sb10dd():
-    _R._require_slycot()  # OptionalDependencyError without slycot (one home for the hint)
+    _R.require_slycot()  # OptionalDependencyError without slycot (one home for the hint)
     from slycot import sb10dd
 
     return sb10dd
@@ -99,7 +99,7 @@ def _solve_child_discrete(A, B, C, D, nmeas, ncon, dt, gamma, rtol, verify_rtol,
     if gamma is not None:  # suboptimal (central) controller at the given level
         chosen = attempt(gamma)
     else:
-        chosen = _R._verified_bisection(attempt, lambda: best, rtol, verify_rtol, gamma_max)
+        chosen = _R.verified_bisection(attempt, lambda: best, rtol, verify_rtol, gamma_max)
         if "error" in chosen:
             return dict(chosen, error=chosen["error"] + last_error, calls=calls)
     solve_time = time.perf_counter() - t0
@@ -197,7 +197,7 @@ def riccati_hinfsyn_discrete(
     (True, 0.1, True)
     """
     _require_sb10dd()
-    sys, ny, nu = _R._plant_ss(P, nmeas, ncon, discrete=True)
+    sys, ny, nu = _R.plant_state_space(P, nmeas, ncon, discrete=True)
     dt = sample_time(sys)
     for nm, v in (("timeout", timeout), ("gamma_max", gamma_max)):
         if not (math.isfinite(v) and v > 0):
@@ -210,15 +210,15 @@ def riccati_hinfsyn_discrete(
     if not math.isfinite(tol):
         raise InvalidParameterError(f"tol must be finite, got {tol!r}")
     t0 = time.perf_counter()
-    A, B, C, D = _R._mats(sys)
+    A, B, C, D = _R.controller_matrices(sys)
     if check_rank:
-        _R._check_regular(D, nu, ny, rank_tol, "sb10dd")
+        _R.check_regular(D, nu, ny, rank_tol, "sb10dd")
     D22 = D[-ny:, -nu:].copy()
     shifted = bool(loop_shift and np.any(D22))
     Dsyn = D.copy()
     if shifted:
         Dsyn[-ny:, -nu:] = 0.0
-    res = _R._run_guarded((A, B, C, Dsyn, ny, nu, sys.dt, gamma, rtol, verify_rtol, gamma_max, float(tol)),
+    res = _R.run_guarded((A, B, C, Dsyn, ny, nu, sys.dt, gamma, rtol, verify_rtol, gamma_max, float(tol)),
                           timeout, target=_solve_child_discrete, routine="sb10dd")
     if "error" in res:
         raise RiccatiError(f"sb10dd found no stabilizing controller ({res['calls']} calls): {res['error']}")

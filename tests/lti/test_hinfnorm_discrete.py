@@ -1,4 +1,4 @@
-"""Tests of the discrete-time H-infinity norm (dostudy.lti.discrete) against analytic cases.
+"""Tests of the discrete-time H-infinity norm (dostudy.lti.hinfnorm in z) against analytic cases.
 
 Every reference is independent of the code under test: closed forms, or dense unit-circle
 grids of SVDs refined by a golden-section search; the two routes of the code ("cayley" and
@@ -17,15 +17,17 @@ from numpy.testing import assert_allclose
 from dostudy.errors import InvalidParameterError, ModelError
 from dostudy.lti import hinf_norm, hinf_norm_details
 from dostudy.lti.discrete import (
-    DiscreteHinfNormResult,
-    _unit_circle_angles,
     cayley_to_continuous,
-    hinf_norm_discrete,
-    hinf_norm_discrete_details,
     is_schur,
     sample_time,
     sigma_max_unit_circle,
     spectral_radius,
+)
+from dostudy.lti.hinfnorm import (
+    DiscreteHinfNormResult,
+    _unit_circle_angles,
+    hinf_norm_discrete,
+    hinf_norm_discrete_details,
 )
 
 METHODS = ("auto", "cayley", "pencil")

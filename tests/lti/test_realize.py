@@ -1,4 +1,4 @@
-"""Tests of dostudy.lti.realize: well-scaled realizations and balancing."""
+"""Tests of dostudy.lti.realize: well-scaled realizations."""
 
 import control
 import numpy as np
@@ -9,8 +9,6 @@ from dostudy.errors import ImproperModelError, InvalidParameterError
 from dostudy.lti.realize import (
     cascade_realization,
     companion_realization,
-    diagonal_balance,
-    osborne_balance,
     realize,
 )
 from tests.frf import assert_same_frf
@@ -21,26 +19,6 @@ def test_realization_is_balanced_and_exact():
     r = cascade_realization(sys)
     assert r.nstates == 3
     assert_same_frf(r, sys)
-
-
-def test_balance_keeps_transfer_function():
-    rng = np.random.default_rng(3)
-    A = np.diag([-1.0, -1e3, -1e5]) + np.triu(rng.normal(size=(3, 3)) * 1e3, 1)
-    B = np.array([[1e4], [1.0], [1e-3]])
-    C = np.array([[1e-4, 1.0, 1e5]])
-    Ab, Bb, Cb, t = osborne_balance(A, B, C)
-    assert_same_frf(control.ss(Ab, Bb, Cb, 0), control.ss(A, B, C, 0))
-    assert_allclose(np.diag(t) @ Ab, A @ np.diag(t), rtol=1e-12, atol=1e-9)
-
-
-def test_diagonal_balance_keeps_map_and_signal_names():
-    sys = control.ss(
-        [[-1.0, 1e6], [0.0, -2.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.5]], inputs=["d"], outputs=["y"]
-    )
-    bal = diagonal_balance(sys)
-    assert bal.input_labels == ["d"] and bal.output_labels == ["y"]
-    assert abs(bal.A[0, 1]) < 1e6
-    assert_same_frf(bal, sys, w=np.geomspace(1e-2, 1e3, 50))
 
 
 def test_companion_and_realize_forms():

@@ -2,7 +2,7 @@
 
 The expectations are computed here independently: ``r1`` from python-control's own frequency
 response of ``P_id (C + C_DO)`` (not the servo interconnection, not dostudy's margin engine),
-the bands and the PES from the study's :func:`improvement_bands` and ``_analytic_variance``.
+the bands and the PES from the study's :func:`improvement_bands` and ``analytic_variance``.
 The loops come from the HDD plants and the outer controller of the config (cheap); the loop
 the conventional DO is compared with is any stable loop, so the tests do not depend on the
 (slow, changing) proposed design.
@@ -25,8 +25,8 @@ from dostudy.servo.loop import servo_loop
 from dostudy.servo.outer import outer_loop
 from dostudy.studies.hdd import baseline as bl
 from dostudy.studies.hdd import claims
-from dostudy.studies.hdd.analyses import _analytic_variance, band_covering, frequency_grid, improvement_bands
 from dostudy.studies.hdd.config import CONFIG
+from dostudy.studies.hdd.measures import analytic_variance, band_covering, frequency_grid, improvement_bands
 
 
 @pytest.fixture(scope="module")
@@ -160,9 +160,9 @@ def test_tradeoff_rows_agree_with_direct_computation(plant):
         assert_allclose([good[f"{nm}_band_lo_hz"], good[f"{nm}_band_hi_hz"]], band, rtol=1e-9)
         assert good[f"{nm}_n_bands"] == len(bands)
     fs = CONFIG.fs_hz
-    v_ref = _analytic_variance(ref.transfer("y"), fs, "white")
-    v_new = _analytic_variance(other.transfer("y"), fs, "white")
-    v_none = _analytic_variance(servo_loop(P_id, C).transfer("y"), fs, "white")
+    v_ref = analytic_variance(ref.transfer("y"), fs, "white")
+    v_new = analytic_variance(other.transfer("y"), fs, "white")
+    v_none = analytic_variance(servo_loop(P_id, C).transfer("y"), fs, "white")
     assert_allclose(good["pes_var"], v_ref, rtol=1e-9)
     assert_allclose(good["pes_improvement_pct"], 100 * (1 - v_new / v_ref), rtol=1e-7, atol=1e-9)
     assert_allclose(good["pes_change_vs_none_pct"], 100 * (1 - v_ref / v_none), rtol=1e-7, atol=1e-9)

@@ -18,7 +18,7 @@ from dostudy.errors import InvalidParameterError
 from dostudy.models.hdd import hdd_models
 from dostudy.models.params import load_hdd_parameters
 from dostudy.studies.hdd import INTERPRETATION_OPTIONS, build_study, loop_metrics
-from dostudy.studies.hdd.analyses import _analytic_variance
+from dostudy.studies.hdd.measures import analytic_variance
 from dostudy.studies.hdd.robustness import (
     STATUS,
     UNSTABLE_SENTINELS,
@@ -93,7 +93,7 @@ def test_nominal_point_reproduces_the_study(study, rmap):
             [s.nominal_r1, s.nominal_gm_db, s.nominal_pm_deg], [nm.r1, nm.gm_db, nm.pm], rtol=1e-9
         )
         # the PES: the study's analytic definition (quadrature of the sampled spectrum)
-        ref = _analytic_variance(cl.transfer("y"), FS, "white")
+        ref = analytic_variance(cl.transfer("y"), FS, "white")
         np.testing.assert_allclose(row.pes_variance, ref, rtol=1e-6)
         np.testing.assert_allclose(s.nominal_pes_variance, row.pes_variance, rtol=1e-12)
 

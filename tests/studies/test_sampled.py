@@ -88,7 +88,7 @@ def test_the_discrete_conclusions_hold_for_the_continuous_plant(direct):
 @pytest.mark.parametrize("route", sampled.DISCRETIZATIONS)
 def test_discretizations_of_the_continuous_cdo(route):
     st = sampled.sampled_setup(50e3, 0.0)
-    C = sampled._continuous_cdo("realizable")
+    C = sampled.continuous_cdo("realizable")
     Cd = sampled._discretize(C, st.dt, route)
     assert Cd.dt == st.dt
     if route == "tustin":  # prewarped: exact at the plant resonance
@@ -111,7 +111,7 @@ def test_discretizations_of_the_continuous_cdo(route):
 def test_matched_map_survives_the_paper_level_cdo():
     # the paper-level C_DO has poles up to GHz and a zero near +2e10 rad/s: no overflow, no NaN
     st = sampled.sampled_setup(26.4e3, 1.0)
-    Cd = sampled._discretize(sampled._continuous_cdo("paper"), st.dt, "matched")
+    Cd = sampled._discretize(sampled.continuous_cdo("paper"), st.dt, "matched")
     assert np.all(np.isfinite(np.asarray(Cd.A))) and np.max(np.abs(np.linalg.eigvals(Cd.A))) < 1.0
 
 

@@ -20,7 +20,7 @@ import pytest
 from dostudy.errors import InvalidParameterError, OptionalDependencyError
 from dostudy.lti import hinf_norm
 from dostudy.lti.sampling import zoh_with_delay
-from dostudy.studies.hdd.analyses import stationary_variance
+from dostudy.studies.hdd.measures import stationary_variance
 from dostudy.studies.sweep import sweep
 from dostudy.validation import check_positive
 

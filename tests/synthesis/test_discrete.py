@@ -446,7 +446,7 @@ class TestRiccatiDiscrete:
         def missing():
             raise OptionalDependencyError("the Riccati route needs slycot (test)")
 
-        monkeypatch.setattr(R, "_require_slycot", missing)
+        monkeypatch.setattr(R, "require_slycot", missing)
         with pytest.raises(OptionalDependencyError, match="slycot"):
             hinfsyn(_small_discrete_plant(), 1, 1, method="riccati")
         r = hinfsyn(_small_discrete_plant(), 1, 1)  # auto: the discrete LMI route needs no slycot

@@ -379,7 +379,7 @@ def test_without_slycot_auto_uses_the_lmi(monkeypatch):
     def missing():
         raise OptionalDependencyError("the Riccati route needs slycot (test)")
 
-    monkeypatch.setattr(R, "_require_slycot", missing)
+    monkeypatch.setattr(R, "require_slycot", missing)
     Pu = _unstable_regular_plant()
     r = hinfsyn(Pu, 1, 1)
     assert r.route == "lmi" and "slycot" in r.reason("riccati")

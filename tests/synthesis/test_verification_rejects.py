@@ -115,27 +115,27 @@ def test_riccati_accepts_its_verified_controller(regularized_hdd):
 
 
 def test_riccati_rejects_a_corrupted_controller(regularized_hdd, monkeypatch):
-    real = riccati._run_guarded
+    real = riccati.run_guarded
 
     def corrupted(args, timeout):
         res = real(args, timeout)
         A, B, C, D = res["K"]
         return dict(res, K=(A, B, 10.0 * C, 10.0 * D))
 
-    monkeypatch.setattr(riccati, "_run_guarded", corrupted)
+    monkeypatch.setattr(riccati, "run_guarded", corrupted)
     with pytest.raises(RiccatiVerificationError):
         riccati.riccati_hinfsyn(regularized_hdd, 1, 1, freq_scale=1e-2)
 
 
 def test_riccati_rejects_a_norm_above_its_level(regularized_hdd, monkeypatch):
-    real = riccati._run_guarded
+    real = riccati.run_guarded
 
     def detuned(args, timeout):
         res = real(args, timeout)
         A, B, C, D = res["K"]
         return dict(res, K=(A, B, 1.2 * C, 1.2 * D))
 
-    monkeypatch.setattr(riccati, "_run_guarded", detuned)
+    monkeypatch.setattr(riccati, "run_guarded", detuned)
     with pytest.raises(RiccatiVerificationError, match="exceeds the accepted level"):
         riccati.riccati_hinfsyn(regularized_hdd, 1, 1, freq_scale=1e-2)
 

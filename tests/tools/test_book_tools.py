@@ -97,9 +97,7 @@ def test_run_notebook_executes_in_place_and_checks_recordings(tmp_path, monkeypa
     nb_path = tmp_path / "07_demo.ipynb"
     code = textwrap.dedent(
         """
-        import sys
-        sys.path.insert(0, {root!r})
-        from tools.book_paths import recording_path
+        from dostudy.io.book import recording_path
         from dostudy.io import recording
         p = recording.write_time_series(recording_path("07_demo_ts.rrd"), "t", "07/ts",
                                         {{"x/y": ([0.0, 1.0], [2.0, 3.0])}})

@@ -3,8 +3,10 @@
 * :mod:`.config` -- :class:`StudyConfig`, every number the study chooses ([Hz] at this level);
 * :mod:`.interpretation` -- the paper's open points as named options with their meanings;
 * :mod:`.pipeline` -- :func:`build_study`: the three designs and their servo loops;
+* :mod:`.measures` -- margins, responses and bands in [Hz], the stationary PES variance;
 * :mod:`.analyses` -- Figures 5, 7-11, the PES comparison and the headline numbers;
 * :mod:`.design_level` -- the realizability rule that picks the study's Q;
+* :mod:`.level_scan` -- every design level against that rule, and the metric's degeneracy;
 * :mod:`.baseline` -- the conventional DO at equal robustness, its trade-off and the paper-match search;
 * :mod:`.robustness` -- every design on perturbed plants (resonance and damping maps);
 * :mod:`.claims` -- every quantitative claim against its reproduction;
@@ -14,25 +16,20 @@
 
 from . import baseline, claims, design_level, robustness, sampled
 from .analyses import (
-    MarginsHz,
     PESResult,
     accumulated_pes,
-    band_covering,
     fig9_time_responses,
-    frequency_grid,
     frequency_responses,
     headline_figures,
-    improvement_bands,
     interpretation_sweep,
     loop_metrics,
-    margins_hz,
     pes_comparison,
-    response_hz,
     welch_psd,
 )
 from .config import CONFIG, StudyConfig
-from .design_level import design_level_table, metric_degeneracy
 from .interpretation import INTERPRETATION_OPTIONS, Interpretation
+from .level_scan import design_level_table, metric_degeneracy
+from .measures import MarginsHz, band_covering, frequency_grid, improvement_bands, margins_hz, response_hz
 from .pipeline import Study, build_study, realizable_level
 
 __all__ = [

@@ -48,6 +48,14 @@ from ...servo.limits import conventional_do_stability_limit
 from ...servo.loop import STRUCTURES, ServoLoop, servo_loop
 from ...validation import check_positive
 from .config import CONFIG
+from .measures import (
+    analytic_variance,
+    band_covering,
+    frequency_grid,
+    improvement_bands,
+    response_hz,
+    stationary_variance,
+)
 
 # .analyses (bands, the PES variance) is imported inside the functions that need it: it
 # imports .pipeline, which may import this module for an equal-r1 baseline rule.
@@ -332,10 +340,9 @@ def _pes_variance(sys, fs_hz: float, disturbance: str) -> float:
     solution of the same discretization (some 500 times faster than the 200 000-point
     quadrature, equal to it within 1e-12 relative; tested); other spectra use the quadrature.
     """
-    from .analyses import _analytic_variance, stationary_variance
 
     if disturbance != "white":
-        return _analytic_variance(sys, fs_hz, disturbance)
+        return analytic_variance(sys, fs_hz, disturbance)
     return stationary_variance(sys, fs_hz)
 
 
@@ -347,7 +354,6 @@ def _pes_pct(v_new: float, v_ref: float, accumulation: str) -> float:
 
 def _comparison(ref: ServoLoop, new: ServoLoop, f, S_band_hz, T_band_hz) -> dict:
     """Bands where ``new`` improves on ``ref`` (``u_Pin/d``, ``y/d``), as in ``headline_figures``."""
-    from .analyses import band_covering, improvement_bands, response_hz
 
     out = {}
     for nm, sig, paper in (("S", "u_Pin", S_band_hz), ("T", "y", T_band_hz)):
@@ -405,7 +411,7 @@ def conventional_tradeoff(
         Grid of the improvement-band search.
     paper_S_band_hz, paper_T_band_hz : (float, float)
         The paper's bands; the improvement band overlapping each most is reported
-        (:func:`~.analyses.band_covering`).
+        (:func:`~.measures.band_covering`).
     fs_hz, disturbance
         The accumulated PES is the stationary variance of ``y`` for a unit-variance
         disturbance of that spectrum, zero-order held at ``fs_hz`` -- the exact value of
@@ -435,7 +441,6 @@ def conventional_tradeoff(
     for fam in families:
         if fam not in Q_FAMILIES:
             raise InvalidParameterError(f"unknown Q family {fam!r}; use one of {Q_FAMILIES}")
-    from .analyses import frequency_grid
 
     f = frequency_grid(*band_grid_hz)
     v_none = _pes_variance(servo_loop(P_id, C).transfer("y"), fs_hz, disturbance)

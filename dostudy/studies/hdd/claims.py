@@ -43,8 +43,8 @@ import pandas as pd
 from ...do.metric import nyquist_metrics, proposition_table
 from ...do.observer import do_controller
 from . import analyses as analysis
-from .analyses import response_hz
 from .config import CONFIG
+from .measures import response_hz
 from .pipeline import design_level_check, noise_gain_of
 
 __all__ = [

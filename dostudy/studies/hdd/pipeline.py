@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import control
 
@@ -24,12 +25,15 @@ from ...servo.limits import StabilityLimit, baseline_bandwidth, conventional_do_
 from ...servo.loop import ServoLoop, servo_loop
 from ...servo.outer import OuterLoop, outer_loop
 from ...synthesis.design import QDesign, design_q
+from .baseline import equal_r1_bandwidth
 from .config import CONFIG
 from .design_level import DESIGN_LEVEL_PAPER, Realizability, noise_weight, q_rule_reasons, realizability
 from .interpretation import Interpretation
 
 __all__ = [
     "Study",
+    "StudyBase",
+    "study_base",
     "build_study",
     "design_level_check",
     "realizable_level",
@@ -89,8 +93,29 @@ class Study:
 EQUAL_R1_CAP = 0.99
 
 
+class StudyBase(NamedTuple):
+    """What every design of the HDD study starts from.
+
+    Attributes
+    ----------
+    models : HDDModels
+        ``P_id``, ``P_n`` and the parameters of Table 1 (:func:`~dostudy.models.hdd_models`).
+    W1, W2 : control.TransferFunction
+        The weights of Table 2.
+    outer : OuterLoop
+        The outer controller designed on ``P_n`` at the study's crossover
+        (:func:`~dostudy.servo.outer_loop`).
+    """
+
+    models: HDDModels
+    W1: control.TransferFunction
+    W2: control.TransferFunction
+    outer: OuterLoop
+
+
 @functools.lru_cache(maxsize=1)
-def _base():
+def study_base() -> StudyBase:
+    """The models, the Table 2 weights and the outer loop of :data:`CONFIG` (cached)."""
     m = hdd_models()
     W1, W2 = table2_weights()
     outer = outer_loop(
@@ -101,12 +126,12 @@ def _base():
         estimator_ratio=CONFIG.estimator_ratio,
         estimator_zeta=CONFIG.estimator_zeta,
     )
-    return m, W1, W2, outer
+    return StudyBase(m, W1, W2, outer)
 
 
 @functools.lru_cache(maxsize=16)
 def _q_design(noise_gain: float = DESIGN_LEVEL_PAPER) -> QDesign:
-    m, W1, W2, _ = _base()
+    m, W1, W2, _ = study_base()
     return design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(noise_gain), **_q_synthesis())
 
 
@@ -133,7 +158,7 @@ def realize_proposed(qd: QDesign, metric_loop: str = "total", structure: str = "
     structure : {"parallel", "conventional"}
         The wiring (interpretation (b)).
     """
-    m, _, _, outer = _base()
+    m, _, _, outer = study_base()
     Pid_ss = control.ss(m.P_id)
 
     def open_loop(Ccomp):
@@ -166,7 +191,7 @@ def q_design_at(noise_gain: float = DESIGN_LEVEL_PAPER, **synthesis_options) -> 
     """
     if not synthesis_options:
         return _q_design(float(noise_gain))
-    m, W1, W2, _ = _base()
+    m, W1, W2, _ = study_base()
     options = {**_q_synthesis(), **synthesis_options}
     return design_q(m.P_id, m.P_n, W1, W2, sensor_noise=noise_weight(noise_gain), **options)
 
@@ -177,7 +202,7 @@ def design_level_check(noise_gain: float) -> Realizability:
     The DO is realized as the study's default does (compensator of eq. 23 on the total loop,
     parallel wiring), because the rule judges ``C_DO`` and the compensator shapes it.
     """
-    _, _, _, outer = _base()
+    _, _, _, outer = study_base()
     _, do = _proposed("total", "parallel", float(noise_gain))
     return realizability(_q_design(float(noise_gain)), do, outer.C, noise_gain=noise_gain)
 
@@ -211,15 +236,14 @@ def noise_gain_of(design_level: str) -> float:
 
 @functools.lru_cache(maxsize=8)
 def _stability_limit(structure: str, family: str = "butterworth") -> StabilityLimit:
-    m, _, _, outer = _base()
+    m, _, _, outer = study_base()
     return conventional_do_stability_limit(m.P_n, m.P_id, outer.C, structure=structure, family=family)
 
 
 @functools.lru_cache(maxsize=16)
 def _equal_r1(target_r1: float, family: str, structure: str):
-    from .baseline import equal_r1_bandwidth  # baseline builds on the analyses, which build on this module
 
-    m, _, _, outer = _base()
+    m, _, _, outer = study_base()
     return equal_r1_bandwidth(m.P_n, m.P_id, outer.C, target_r1, family=family, structure=structure)
 
 
@@ -242,7 +266,7 @@ def build_study(**interpretation) -> Study:
     ['conventional', 'none', 'proposed']
     """
     it = Interpretation.of(**interpretation)
-    m, W1, W2, outer = _base()
+    m, W1, W2, outer = study_base()
     gain = noise_gain_of(it.design_level)
     opt, prop = _proposed(it.metric_loop, it.structure, gain)
     lim = _stability_limit(it.structure, it.baseline_family)

@@ -10,7 +10,7 @@ and judged:
 * internal stability of the whole interconnection (:attr:`ServoLoop.stable`, every state);
 * ``r1`` [-], gain margin [dB] and phase margin [deg] of the total open loop ``L_total``
   (:func:`dostudy.do.metric.nyquist_metrics`, the study's one margin engine);
-* the PES variance for a white disturbance (:func:`~.analyses.stationary_variance`, the study's
+* the PES variance for a white disturbance (:func:`~.measures.stationary_variance`, the study's
   one exact PES), and its change against the no-DO loop *on the same perturbed plant*.
 
 Unstable points carry explicit sentinels, never NaN (see :data:`UNSTABLE_SENTINELS` and
@@ -34,8 +34,8 @@ from ...models.hdd import hdd_models
 from ...models.params import HDDParameters, load_hdd_parameters
 from ...servo.loop import STRUCTURES, ServoLoop, servo_loop
 from ...validation import check_int, check_positive
-from .analyses import stationary_variance
 from .config import CONFIG
+from .measures import stationary_variance
 from .pipeline import Study
 
 __all__ = [

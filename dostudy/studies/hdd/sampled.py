@@ -47,15 +47,16 @@ import pandas as pd
 from ...do.metric import nyquist_metrics
 from ...do.observer import do_controller
 from ...errors import DostudyError, InvalidParameterError
+from ...lti.balance import diagonal_balance
 from ...lti.freqresp import freqresp
-from ...lti.realize import cascade_from_roots, diagonal_balance, minimal_realization
+from ...lti.realize import cascade_from_roots, minimal_realization
 from ...lti.sampling import zoh_closed_loop_response, zoh_with_delay
 from ...servo.loop import ServoLoop, servo_loop
 from ...synthesis.design import QDesign, design_q
 from ...validation import check_finite, check_positive
-from .analyses import stationary_variance
 from .design_level import DESIGN_LEVEL_PAPER, noise_weight
-from .pipeline import _base, build_study, realizable_level
+from .measures import stationary_variance
+from .pipeline import build_study, realizable_level, study_base
 
 __all__ = [
     "ROUTES",
@@ -65,6 +66,7 @@ __all__ = [
     "SampledDesign",
     "sampled_setup",
     "sampled_design",
+    "continuous_cdo",
     "route_table",
     "lowest_working_rate",
     "pes_spectrum",
@@ -198,7 +200,7 @@ def _check_rate_delay(rate_hz, delay_samples) -> tuple[float, float]:
 
 @functools.lru_cache(maxsize=128)
 def _setup(rate_hz: float, delay_samples: float) -> SampledSetup:
-    m, _, _, outer = _base()
+    m, _, _, outer = study_base()
     dt = 1.0 / rate_hz
     delay = delay_samples * dt
     P_id = zoh_with_delay(m.P_id, dt, delay)
@@ -221,13 +223,15 @@ def _noise_gain(design_level: str) -> float:
 
 
 @functools.lru_cache(maxsize=4)
-def _continuous_cdo(design_level: str) -> control.StateSpace:
+def continuous_cdo(design_level: str) -> control.StateSpace:
+    """The continuous-time DO controller ``C_DO`` of the study's proposed design at ``design_level``
+    (``"paper"`` or ``"realizable"``), the one the discretization routes start from."""
     return control.ss(build_study(design_level=design_level).proposed.C_DO)
 
 
 def _discretize(C_DO: control.StateSpace, dt: float, route: str) -> control.StateSpace:
     if route == "tustin":
-        m, _, _, _ = _base()
+        m, _, _, _ = study_base()
         f_res = m.params.resonance_frequency_hz
         if f_res >= 0.5 / dt:  # prewarping above Nyquist has no meaning: plain Tustin
             return control.ss(control.sample_system(C_DO, dt, "tustin"))
@@ -301,7 +305,7 @@ def _failed(st: SampledSetup, route: str, level: str, reason: str) -> SampledDes
 def _design(rate_hz: float, delay_samples: float, route: str, design_level: str) -> SampledDesign:
     st = _setup(rate_hz, delay_samples)
     if route in DIRECT_ROUTES:
-        m, W1, W2, _ = _base()
+        m, W1, W2, _ = study_base()
         gain = _noise_gain(design_level)
         try:
             # the Riccati route only: where it finds no controller the LMI fallback of "auto"
@@ -313,7 +317,7 @@ def _design(rate_hz: float, delay_samples: float, route: str, design_level: str)
         except DostudyError as exc:
             return _failed(st, route, design_level, f"{type(exc).__name__}: {str(exc).split(';')[0]}")
         return _judge(st, route, design_level, control.ss(do.C_DO), qd, float(qd.gamma))
-    C_DO = _discretize(_continuous_cdo(design_level), st.dt, route)
+    C_DO = _discretize(continuous_cdo(design_level), st.dt, route)
     return _judge(st, route, design_level, C_DO, None, None)
 
 
@@ -416,7 +420,7 @@ def pes_spectrum(loop: ServoLoop, f_hz) -> tuple[np.ndarray, np.ndarray]:
 
     For the unit-variance white input disturbance sequence at the loop's rate ``fs``, the PSD
     of ``y`` is ``|H(e^{j 2 pi f / fs})|^2 2 / fs`` on ``[0, fs/2]``; its integral is the
-    stationary variance (:func:`~.analyses.stationary_variance`), which the accumulation
+    stationary variance (:func:`~.measures.stationary_variance`), which the accumulation
     reaches at the Nyquist frequency on a fine enough grid.
 
     Parameters
@@ -494,7 +498,7 @@ def sampled_data_truth(design: SampledDesign, *, n_samples: int = 2000, oversamp
     if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 10:
         raise InvalidParameterError(f"n_samples must be an integer >= 10, got {n_samples!r}")
     st = design.setup
-    m, _, _, _ = _base()
+    m, _, _, _ = study_base()
     d = np.random.default_rng(seed).standard_normal(int(n_samples))
     C_tot = control.parallel(st.C, design.C_DO)
     truth = zoh_closed_loop_response(m.P_id, C_tot, st.dt, st.delay_s, disturbance=d, oversample=oversample)

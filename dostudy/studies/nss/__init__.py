@@ -10,22 +10,20 @@
   sec. 6, and their exact counterparts (stationary variance, periodic RRO response);
 * :mod:`.reference` -- the benchmark's PID + notch design (sec. 7) and :func:`evaluate_cases`;
 * :mod:`.config` -- every choice of the DO designs on top of the reference (:data:`NSS_DO_CONFIG`);
-* :mod:`.designs` -- the DO designs (conventional at equal ``r1``, proposed on ``P_n`` / ``P_f``)
-  and :func:`design_comparison`, every design on every case as the benchmark reports it;
+* :mod:`.designs` -- the DO designs (conventional at equal ``r1``, proposed on ``P_n`` / ``P_f``);
 * :mod:`.robust` -- the robust DO: measured multiplicative uncertainty, its weight, the cover
   check and the small-gain certificate;
+* :mod:`.comparison` -- :func:`design_comparison`, every design on every case as the benchmark
+  reports it, and the answer;
 * :mod:`.claims` -- the benchmark's headline tables for the book's claims page
   (``data/results/nss_*.csv``).
 """
 
+from .comparison import DesignComparison, design_comparison, design_set, disturbance_breakdown
 from .config import NSS_DO_CONFIG, NSSDOConfig
 from .designs import (
-    DesignComparison,
     NSSDesign,
     conventional_design,
-    design_comparison,
-    design_set,
-    disturbance_breakdown,
     do_plant,
     equal_r1_conventional,
     nominal_do_model,

@@ -1,6 +1,6 @@
 """The NSS benchmark's headline tables for the book's claims page (``data/results/nss_*.csv``).
 
-:func:`benchmark_table` turns the summaries of :func:`~.designs.design_comparison` into one row
+:func:`benchmark_table` turns the summaries of :func:`~.comparison.design_comparison` into one row
 per parameter version and design, as display strings (fixed rounding, ``"–"`` where a value does
 not apply, nothing NaN); :func:`answer_table` states the answer to "does the paper's DO improve
 the benchmark's reference design?" from each comparison's ``answer``; :func:`verdict` is the same
@@ -26,7 +26,7 @@ __all__ = [
     "write_benchmark_results",
 ]
 
-#: Display names of the designs of :func:`~.designs.design_comparison` (unknown names are kept).
+#: Display names of the designs of :func:`~.comparison.design_comparison` (unknown names are kept).
 DESIGN_LABELS = {
     "reference": "reference (PID + notch)",
     "conventional": "conventional DO, equal r1",

@@ -31,7 +31,7 @@ Designs (frequencies in [Hz], every choice in :data:`~.config.NSS_DO_CONFIG`)
 The H-infinity problem of eq. (12) is the mixed-sensitivity problem of the DO loop ``C_DO G``
 (``E = S``, ``U = T`` of that loop), so ``P_n`` enters only the realization: ``proposed`` and
 ``proposed_pf`` have the same gamma and loop, and differ in ``C_DO``'s order.  The answer to
-"does the paper's DO improve the reference" is computed by :func:`design_comparison`
+"does the paper's DO improve the reference" is computed by :func:`~.comparison.design_comparison`
 (``answer``); on v2 with 1000 revolutions it is no (every case stable, NRPE 3 sigma +4.9 % and
 RPEpp +2.4 % on average, better on 12 of 54 cases each; the force contribution -18 %, the
 sensor-noise one +18 %; the worst gain margin 2.1 -> 0.7 dB).
@@ -45,7 +45,6 @@ from dataclasses import dataclass, field
 
 import control
 import numpy as np
-import pandas as pd
 from scipy import optimize
 
 from ...do.conventional import lowpass_q
@@ -55,15 +54,13 @@ from ...errors import InvalidParameterError, OptimizationError
 from ...lti.freqresp import freqresp
 from ...lti.hinfnorm import hinf_norm
 from ...lti.sampling import zoh_with_delay
-from ...models.nss import NSSPlants, nss_loop_gains, nss_plants
+from ...models.nss import NSSPlants, nss_plants
 from ...models.weights import sp_weight
 from ...synthesis.design import QDesign, design_q
 from ...validation import check_positive
 from .config import NSS_DO_CONFIG, NSSDOConfig
-from .disturbances import generate_disturbances, load_disturbance_parameters, rro_revolution
-from .evaluation import periodic_rro_response, stationary_pes_variance
 from .loop import CaseLoop, build_case_loop
-from .reference import evaluate_cases, reference_notch_chain, reference_pid
+from .reference import reference_notch_chain, reference_pid
 
 __all__ = [
     "NSSDesign",
@@ -80,11 +77,6 @@ __all__ = [
     "nominal_choice_effect",
     "case_loop",
     "reference_design",
-    "DESIGN_NAMES",
-    "design_set",
-    "disturbance_breakdown",
-    "DesignComparison",
-    "design_comparison",
 ]
 
 
@@ -121,7 +113,7 @@ class NSSDesign:
     info: dict = field(default_factory=dict)
 
 
-def _plants(version: int) -> NSSPlants:
+def benchmark_plants(version: int) -> NSSPlants:
     if version not in (1, 2):
         raise InvalidParameterError(
             f"version must be 1 or 2 (the benchmark's parameter versions), got {version!r}")
@@ -215,7 +207,7 @@ def _with_do(plants: NSSPlants, C_DO: control.StateSpace) -> control.StateSpace:
 
 def reference_design(version: int = 2) -> NSSDesign:
     """The benchmark's PID + notch without DO."""
-    return NSSDesign("reference", version, "-", _pid(_plants(version)))
+    return NSSDesign("reference", version, "-", _pid(benchmark_plants(version)))
 
 
 def proposed_design(version: int = 2, *, model: str = "P_n", config: NSSDOConfig = NSS_DO_CONFIG,
@@ -239,7 +231,7 @@ def proposed_design(version: int = 2, *, model: str = "P_n", config: NSSDOConfig
     NSSDesign
         ``info``: ``gamma``, ``objective_gamma``, ``q_order``, ``cdo_order``, ``inverse_model``.
     """
-    pl = _plants(version)
+    pl = benchmark_plants(version)
     d1, d2 = design_weights(config)
     W1 = d1 if W1 is None else W1
     W2 = d2 if W2 is None else W2
@@ -273,7 +265,7 @@ def conventional_design(version: int = 2, *, bandwidth_hz: float, config: NSSDOC
 
     ``bandwidth_hz`` [Hz] is the Q's pole radius (``omega_q / 2 pi``).
     """
-    pl = _plants(version)
+    pl = benchmark_plants(version)
     bw = check_positive("bandwidth_hz", bandwidth_hz)
     do = _conventional_do(pl, bw, config)
     C_DO = control.ss(do.C_DO)
@@ -288,7 +280,7 @@ def total_r1(version: int, slow_controller, *, plant=None, loop_gain: float = 1.
 
     ``plant`` defaults to the nominal full-order ``P_f`` of ``version``.
     """
-    pl = _plants(version)
+    pl = benchmark_plants(version)
     P = pl.P_f if plant is None else plant
     if not case_loop(pl, P, slow_controller, loop_gain=loop_gain).stable:
         return 0.0
@@ -311,7 +303,7 @@ def equal_r1_conventional(version: int, target_r1: float, *, config: NSSDOConfig
     """
     target = check_positive("target_r1", target_r1)
     lo, hi = config.conventional_bandwidth_bracket_hz
-    pl = _plants(version)
+    pl = benchmark_plants(version)
 
     def r1_of(log_bw: float) -> float:
         do = _conventional_do(pl, math.exp(log_bw), config)
@@ -394,7 +386,7 @@ def realized_do_loop_poles(design: NSSDesign, plant=None, *, loop_gain: float = 
     """
     if design.C_DO is None:
         raise InvalidParameterError(f"design {design.name!r} has no DO")
-    pl = _plants(design.version)
+    pl = benchmark_plants(design.version)
     P = pl.P_f if plant is None else plant
     return case_loop(pl, P, design.C_DO, loop_gain=loop_gain).spectral_radius
 
@@ -412,7 +404,7 @@ def nominal_choice_effect(version: int = 2, config: NSSDOConfig = NSS_DO_CONFIG)
     out = {}
     for label, flag in (("without_notch", False), ("with_notch", True)):
         cfg = NSSDOConfig(**{**config.__dict__, "nominal_with_notch": flag})
-        pl = _plants(version)
+        pl = benchmark_plants(version)
         row = {"nominal_order": int(nominal_do_model(pl, "P_n", with_notch=flag).nstates)}
         try:
             d = proposed_design(version, config=cfg)
@@ -429,167 +421,3 @@ def nominal_choice_effect(version: int = 2, config: NSSDOConfig = NSS_DO_CONFIG)
 def response(sys, f_hz) -> np.ndarray:
     """``sys(e^{j 2 pi f Ts})`` at the frequencies ``f_hz`` [Hz]."""
     return freqresp(sys, 2 * math.pi * np.asarray(f_hz, dtype=float))
-
-
-# --------------------------------------------------------------------------------------
-# the comparison on every case
-# --------------------------------------------------------------------------------------
-DESIGN_NAMES = ("reference", "conventional", "proposed", "proposed_pf", "robust")
-
-
-@functools.lru_cache(maxsize=4)
-def design_set(version: int = 2, config: NSSDOConfig = NSS_DO_CONFIG) -> dict:
-    """The five designs of :data:`DESIGN_NAMES` on ``version`` (cached), plus the robust design's data.
-
-    The conventional DO's bandwidth is set by :func:`equal_r1_conventional` to the proposed DO's
-    total-loop ``r1`` on ``P_f``.  The robust DO's cover and certificate are under ``"robust_data"``.
-    """
-    from .robust import robust_design  # .robust builds on this module
-
-    prop = proposed_design(version, config=config)
-    rob, data = robust_design(version, config)
-    return {"reference": reference_design(version), "conventional": equal_r1_conventional(
-        version, prop.info["r1"], config=config), "proposed": prop,
-        "proposed_pf": proposed_design(version, model="P_f", config=config), "robust": rob,
-        "robust_data": data}
-
-
-def disturbance_breakdown(version: int, designs: dict) -> pd.DataFrame:
-    """Exact PES contributions per disturbance, per design and case (no simulation).
-
-    Columns: ``design``, ``model``, ``loop_gain``, ``stable``, ``var_force``, ``var_sensor_noise``,
-    ``var_flutter``, ``var_random`` (their sum) [track^2] (:func:`~.evaluation.stationary_pes_variance`),
-    ``nrpe_3sigma_exact`` [%TP] (``300 sqrt(var_random)``), ``rro_rpe_pp_exact`` [%TP] (peak-to-peak
-    of the periodic RRO response, :func:`~.evaluation.periodic_rro_response`, RRO of seed 4),
-    ``sigma_force``, ``sigma_sensor_noise``, ``sigma_flutter``, ``sigma_rro`` [%TP] (1 sigma of each part).
-    """
-    pl = _plants(version)
-    params = load_disturbance_parameters()
-    rev, _ = rro_revolution(params, pl.params.sample_time)
-    rows = []
-    for name, d in designs.items():
-        if not isinstance(d, NSSDesign):
-            continue
-        for g in nss_loop_gains(pl.params):
-            for model, P in enumerate(pl.P_pert, start=1):
-                case = case_loop(pl, P, d.slow_controller, loop_gain=g)
-                row = {"design": name, "model": model, "loop_gain": g, "stable": case.stable}
-                if case.stable:
-                    v = stationary_pes_variance(case, params)
-                    r = periodic_rro_response(case, rev)
-                    row.update(var_force=v.force, var_sensor_noise=v.sensor_noise, var_flutter=v.flutter,
-                               var_random=v.total, nrpe_3sigma_exact=v.nrpe_3sigma,
-                               rro_rpe_pp_exact=100.0 * float(r.max() - r.min()),
-                               sigma_force=100 * math.sqrt(v.force),
-                               sigma_sensor_noise=100 * math.sqrt(v.sensor_noise),
-                               sigma_flutter=100 * math.sqrt(v.flutter), sigma_rro=100 * float(np.std(r)))
-                rows.append(row)
-    return pd.DataFrame(rows)
-
-
-@dataclass(frozen=True, eq=False)
-class DesignComparison:
-    """:func:`design_comparison`'s result.
-
-    Attributes
-    ----------
-    table : pandas.DataFrame
-        One row per design and case: ``design``, ``do_model``, ``model``, ``loop_gain``, ``stable``,
-        ``nrpe_3sigma``, ``rpe_pp`` [%TP] (simulated), ``crossover_hz``, ``gain_margin_db``,
-        ``phase_margin_deg``, ``sensitivity_peak_db``, ``spectral_radius``.
-    summary : pandas.DataFrame
-        Per design: stable cases, mean and worst NRPE 3 sigma and RPEpp [%TP], margin ranges,
-        cases improved over the reference (NRPE, RPEpp), mean change vs reference [%], and the
-        mean 1-sigma per disturbance from :attr:`breakdown` [%TP].
-    breakdown : pandas.DataFrame
-        :func:`disturbance_breakdown`.
-    answer : dict
-        Does the paper's DO improve the reference?  Computed from ``summary``.
-    version, revolutions : int
-    """
-
-    table: pd.DataFrame
-    summary: pd.DataFrame
-    breakdown: pd.DataFrame
-    answer: dict
-    version: int
-    revolutions: int
-
-
-def design_comparison(version: int = 2, *, revolutions: int = 1000, designs: dict | None = None,
-                      config: NSSDOConfig = NSS_DO_CONFIG) -> DesignComparison:
-    """Every design on every case of ``version`` as the benchmark reports it (``evperf.m``).
-
-    One disturbance realization (default seeds, ``revolutions`` revolutions) is shared by every
-    design; margins on the unit circle (:func:`~.margins.discrete_margins`); the breakdown per
-    disturbance is exact (stationary variances, periodic RRO response).
-
-    Returns
-    -------
-    DesignComparison
-    """
-    pl = _plants(version)
-    ds = designs if designs is not None else design_set(version, config)
-    dist = generate_disturbances(timing=pl.params, revolutions=revolutions)
-    parts = []
-    for name, d in ds.items():
-        if not isinstance(d, NSSDesign):
-            continue
-        t = evaluate_cases(version, slow_controller=d.slow_controller, disturbances=dist).table
-        t.insert(0, "do_model", d.model)
-        t.insert(0, "design", name)
-        parts.append(t)
-    table = pd.concat(parts, ignore_index=True)
-    breakdown = disturbance_breakdown(version, ds)
-    summary = _comparison_summary(table, breakdown)
-    return DesignComparison(table, summary, breakdown, _answer(summary), version,
-                            dist.n_samples // pl.params.sectors)
-
-
-def _comparison_summary(table: pd.DataFrame, breakdown: pd.DataFrame) -> pd.DataFrame:
-    ref = table[table.design == "reference"].set_index(["model", "loop_gain"])
-    rows = []
-    for name, t in table.groupby("design", sort=False):
-        s = t[t.stable]
-        tt = t.set_index(["model", "loop_gain"])
-        b = breakdown[(breakdown.design == name) & breakdown.stable]
-        row = {"design": name, "n_cases": len(t), "n_stable": int(t.stable.sum()),
-               "nrpe_mean": s.nrpe_3sigma.mean(), "nrpe_worst": s.nrpe_3sigma.max(),
-               "rpe_pp_mean": s.rpe_pp.mean(), "rpe_pp_worst": s.rpe_pp.max(),
-               "crossover_min_hz": s.crossover_hz.min(), "crossover_max_hz": s.crossover_hz.max(),
-               "gm_min_db": s.gain_margin_db.min(), "gm_max_db": s.gain_margin_db.max(),
-               "pm_min_deg": s.phase_margin_deg.min(), "pm_max_deg": s.phase_margin_deg.max(),
-               "s_peak_max_db": s.sensitivity_peak_db.max(),
-               "n_nrpe_improved": int((tt.nrpe_3sigma < ref.nrpe_3sigma).sum()),
-               "n_rpe_pp_improved": int((tt.rpe_pp < ref.rpe_pp).sum()),
-               "nrpe_change_pct": 100 * float((tt.nrpe_3sigma / ref.nrpe_3sigma - 1).mean()),
-               "rpe_pp_change_pct": 100 * float((tt.rpe_pp / ref.rpe_pp - 1).mean())}
-        for ch in ("force", "sensor_noise", "flutter", "rro"):
-            row[f"sigma_{ch}"] = b[f"sigma_{ch}"].mean()
-        row["nrpe_exact_mean"] = b.nrpe_3sigma_exact.mean()
-        row["rro_rpe_pp_exact_mean"] = b.rro_rpe_pp_exact.mean()
-        rows.append(row)
-    out = pd.DataFrame(rows).set_index("design")
-    for ch in ("force", "sensor_noise", "flutter", "rro"):
-        out[f"sigma_{ch}_change_pct"] = 100 * (out[f"sigma_{ch}"] / out.loc["reference", f"sigma_{ch}"] - 1)
-    return out
-
-
-def _answer(summary: pd.DataFrame) -> dict:
-    """Plain answer for the proposed DO against the reference, from ``summary``."""
-    p, r = summary.loc["proposed"], summary.loc["reference"]
-    amplified = [ch for ch in ("force", "sensor_noise", "flutter", "rro") if p[f"sigma_{ch}_change_pct"] > 0]
-    rejected = [ch for ch in ("force", "sensor_noise", "flutter", "rro") if p[f"sigma_{ch}_change_pct"] < 0]
-    return {
-        "stable_cases": f"{int(p.n_stable)}/{int(p.n_cases)}",
-        "nrpe_improved_cases": int(p.n_nrpe_improved), "rpe_pp_improved_cases": int(p.n_rpe_pp_improved),
-        "nrpe_mean_change_pct": float(p.nrpe_change_pct),
-        "rpe_pp_mean_change_pct": float(p.rpe_pp_change_pct),
-        "gm_min_db": (float(r.gm_min_db), float(p.gm_min_db)),
-        "pm_min_deg": (float(r.pm_min_deg), float(p.pm_min_deg)),
-        "s_peak_max_db": (float(r.s_peak_max_db), float(p.s_peak_max_db)),
-        "rejects": rejected, "amplifies": amplified,
-        # means over stable cases only compare when every case is stable
-        "improves_reference": bool(p.n_stable == p.n_cases and p.nrpe_mean < r.nrpe_mean
-                                   and p.rpe_pp_mean < r.rpe_pp_mean),
-    }

@@ -35,7 +35,7 @@ needs no stability of ``Delta_k`` itself (``G_0`` has zeros outside the unit cir
 
 What it does **not** cover: the total loop ``(PID + C_DO) G_k`` with the notch chain; the
 certificate says nothing about it (the PID adds its own loop), so the total loop is checked
-numerically on every case (lifted-loop eigenvalues, :func:`~.designs.design_comparison`).
+numerically on every case (lifted-loop eigenvalues, :func:`~.comparison.design_comparison`).
 It also covers only the sampled cases' frequency responses on the grid used for the cover
 (not intersample behaviour, not plants outside the benchmark's set).
 """
@@ -55,7 +55,15 @@ from ...models.nss import nss_loop_gains
 from ...models.weights import discretize_weight, sp_weight
 from ...synthesis.loop_shift import shifted_q
 from .config import NSS_DO_CONFIG, NSSDOConfig
-from .designs import NSSDesign, _plants, case_loop, do_plant, proposed_design, response
+from .designs import (
+    NSSDesign,
+    benchmark_plants,
+    case_loop,
+    design_weights,
+    do_plant,
+    proposed_design,
+    response,
+)
 from .loop import ModalResponse, StateSpaceArrays
 from .margins import discrete_margins
 
@@ -98,14 +106,14 @@ class Uncertainty:
 
 
 def _case_plants(version: int):
-    pl = _plants(version)
+    pl = benchmark_plants(version)
     return [(m, g, P) for g in nss_loop_gains(pl.params) for m, P in enumerate(pl.P_pert, start=1)]
 
 
 def uncertainty_grid(version: int, n_linear: int) -> np.ndarray:
     """Linear grid of ``n_linear`` points up to Nyquist plus 49 points across +-6 half-widths of every
     lightly damped pole (``|z| > 0.5``) of every case's DO plant [Hz]."""
-    pl = _plants(version)
+    pl = benchmark_plants(version)
     ts = pl.params.sample_time
     f_nyq = 0.5 / ts
     parts = [np.linspace(f_nyq / n_linear, f_nyq, n_linear), np.geomspace(0.5, 200.0, 200)]
@@ -120,7 +128,7 @@ def uncertainty_grid(version: int, n_linear: int) -> np.ndarray:
 
 def multiplicative_uncertainty(version: int, f_hz) -> Uncertainty:
     """``|G_k / G_0 - 1|`` of every case of ``version`` at ``f_hz`` [Hz] (module docstring)."""
-    pl = _plants(version)
+    pl = benchmark_plants(version)
     f = np.asarray(f_hz, dtype=float)
     z = np.exp(2j * math.pi * f * pl.params.sample_time)
 
@@ -248,7 +256,7 @@ def small_gain_certificate(design: NSSDesign, weight) -> SmallGainCertificate:
     """Compute the certificate of the module docstring for ``design`` and ``weight`` (independently)."""
     if design.C_DO is None:
         raise InvalidParameterError(f"design {design.name!r} has no DO")
-    pl = _plants(design.version)
+    pl = benchmark_plants(design.version)
     G0 = do_plant(pl, pl.P_f)
     W = control.ss(weight)
     T = control.feedback(control.series(G0, design.C_DO), 1)
@@ -282,13 +290,12 @@ def robust_design(version: int = 2, config: NSSDOConfig = NSS_DO_CONFIG) -> tupl
         and the certificate) and ``{"fit": ..., "cover": CoverCheck, "certificate": ...,
         "uncertainty": Uncertainty (check grid)}``.
     """
-    pl = _plants(version)
+    pl = benchmark_plants(version)
     ts = pl.params.sample_time
     fit_unc = multiplicative_uncertainty(version, uncertainty_grid(version, config.cover_fit_points))
     fit = uncertainty_weight(fit_unc, ts, config)
     check_unc = multiplicative_uncertainty(version, uncertainty_grid(version, config.cover_check_points))
     cover = cover_check(fit["weight"], check_unc)
-    from .designs import design_weights
 
     W1_base, _ = design_weights(config, w1_bandwidth_hz=config.robust_w1_bandwidth_hz)
     scale = config.robust_w1_scale
@@ -318,7 +325,7 @@ def failing_cases(version: int, designs: dict) -> pd.DataFrame:
     ``phase_margin_deg``, ``sensitivity_peak_db``; for an unstable loop they describe the Nyquist
     plot, not a stability reserve).  Empty when every case is stable.
     """
-    pl = _plants(version)
+    pl = benchmark_plants(version)
     ts = pl.params.sample_time
     rows = []
     for name, d in designs.items():

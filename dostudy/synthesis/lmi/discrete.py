@@ -83,9 +83,9 @@ import numpy as np
 import scipy.linalg
 
 from ...errors import SynthesisError
+from ...lti.balance import osborne_balance
 from ...lti.discrete import equivalent_abscissa, is_schur, spectral_radius
 from ...lti.hinfnorm import hinf_norm
-from ...lti.realize import osborne_balance
 from ..plant import GeneralizedPlant
 from .driver import run_ladder
 from .ladder import AttemptOutcome

@@ -36,8 +36,8 @@ from ...errors import (
     SolverInaccurateError,
     VerificationError,
 )
+from ...lti.balance import osborne_balance
 from ...lti.hinfnorm import hinf_norm, spectral_abscissa
-from ...lti.realize import osborne_balance
 from ..loop_shift import unshift_controller
 from ..plant import GeneralizedPlant
 from .lmis import (

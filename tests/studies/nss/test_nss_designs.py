@@ -13,12 +13,10 @@ from scipy import linalg
 from dostudy.do.metric import nyquist_metrics
 from dostudy.errors import InvalidParameterError
 from dostudy.lti.sampling import zoh_with_delay
+from dostudy.studies.nss.comparison import design_comparison, design_set, disturbance_breakdown
 from dostudy.studies.nss.config import NSSDOConfig
 from dostudy.studies.nss.designs import (
     case_loop,
-    design_comparison,
-    design_set,
-    disturbance_breakdown,
     do_plant,
     nominal_choice_effect,
     realized_do_loop_poles,

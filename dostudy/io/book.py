@@ -1,8 +1,10 @@
-"""Where the book keeps its recordings (book tooling, not part of the ``dostudy`` package).
+"""Where the book keeps its recordings: ``book/recordings/<notebook>_<what>.rrd`` of the repository.
 
-Notebooks write ``book/recordings/<notebook>_<what>.rrd``; the folder is found by walking up
-to ``book/_config.yml`` (or set by ``$DOSTUDY_RECORDINGS_DIR``).  Import from a notebook or a
-test with the repository root on ``sys.path``: ``from tools.book_paths import recording_path``.
+The notebooks write their recordings there and the book embeds them from there; the folder is found
+by walking up from the current directory to ``book/_config.yml`` (or set by
+``$DOSTUDY_RECORDINGS_DIR``). A notebook imports ``from dostudy.io.book import recording_path``;
+outside the repository (an installed package) the search raises a :class:`RecordingError` that says
+to set the variable.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import os
 import re
 from pathlib import Path
 
-from dostudy.errors import InvalidParameterError, RecordingError
+from ..errors import InvalidParameterError, RecordingError
 
 __all__ = ["RECORDINGS_DIR_ENV", "book_recordings_dir", "recording_path", "repository_root"]
 
@@ -22,7 +24,13 @@ _NAME = re.compile(r"^[A-Za-z0-9_.\-]+$")
 
 
 def repository_root(start=None) -> Path:
-    """The folder holding ``book/_config.yml`` above ``start`` (default: the current directory)."""
+    """The folder holding ``book/_config.yml`` above ``start`` (default: the current directory).
+
+    Raises
+    ------
+    RecordingError
+        No ``book/_config.yml`` above ``start``.
+    """
     here = Path(start if start is not None else Path.cwd()).resolve()
     for d in (here, *here.parents):
         if (d / "book" / "_config.yml").is_file():

@@ -1,11 +1,11 @@
-"""Tests of tools/book_paths.py: where the book keeps its recordings (book tooling, not the package)."""
+"""Tests of dostudy.io.book: where the book keeps its recordings."""
 
 from __future__ import annotations
 
 import pytest
 
 from dostudy.errors import InvalidParameterError, RecordingError
-from tools.book_paths import RECORDINGS_DIR_ENV, book_recordings_dir, recording_path, repository_root
+from dostudy.io.book import RECORDINGS_DIR_ENV, book_recordings_dir, recording_path, repository_root
 
 
 def test_book_recordings_dir_search_and_override(tmp_path, monkeypatch):
