@@ -402,3 +402,35 @@ def test_no_import_cycle_inside_a_sub_package():
 def test_the_cycle_finder_sees_a_cycle_of_three():
     assert import_cycles([("a", "b"), ("b", "c"), ("c", "a"), ("c", "d")]) == [["a", "b", "c"]]
     assert import_cycles([("a", "b"), ("b", "c")]) == []
+
+
+def _compares_dt_with_zero_or_none(node: ast.AST) -> bool:
+    """``<...>dt in (0, None)`` / ``not in``: the inline test of the time domain."""
+    if not (isinstance(node, ast.Compare) and len(node.ops) == 1
+            and isinstance(node.ops[0], (ast.In, ast.NotIn))):
+        return False
+    left, right = node.left, node.comparators[0]
+    named_dt = (isinstance(left, ast.Attribute) and left.attr == "dt") or (isinstance(left, ast.Name)
+                                                                           and left.id == "dt")
+    consts = {c.value for c in getattr(right, "elts", []) if isinstance(c, ast.Constant)}
+    return named_dt and isinstance(right, ast.Tuple) and {0, None} <= consts
+
+
+def test_the_time_domain_is_asked_one_way():
+    """``dostudy.lti.convert.is_discrete`` is the one test of "continuous or discrete"; an inline
+    ``dt in (0, None)`` elsewhere is a second home (and reads ``dt=False`` or ``dt=True`` its own way)."""
+    bad = []
+    for path in module_files():
+        if path.name == "convert.py" and path.parent.name == "lti":
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        bad += [f"{path.relative_to(REPO_DIR)}:{n.lineno}" for n in ast.walk(tree)
+                if _compares_dt_with_zero_or_none(n)]
+    assert not bad, report("the time domain is asked through dostudy.lti.convert.is_discrete", bad)
+
+
+@pytest.mark.parametrize(("code", "hit"), [("sys.dt not in (0, None)", True), ("dt in (0, None)", True),
+                                           ("sys.dt in (None, 0)", True), ("dt in (1, 2)", False),
+                                           ("x in (0, None)", False)])
+def test_the_inline_time_domain_test_is_recognised(code, hit):
+    assert _compares_dt_with_zero_or_none(ast.parse(code, mode="eval").body) is hit

@@ -35,7 +35,7 @@ import control
 import numpy as np
 
 from ..errors import ImproperModelError, InvalidParameterError
-from ..lti.convert import as_siso_tf, relative_degree, tf_coefficients
+from ..lti.convert import as_siso_tf, is_discrete, relative_degree, tf_coefficients
 from ..models.classify import factorize, mirror_polynomial
 from ..validation import check_int
 
@@ -165,7 +165,7 @@ def allpass_inverse(P_n, *, delay_samples: int | None = None) -> AllpassInverse:
     ([-2.0, 1.0], 1, [-2.0, 1.0, 0.0])
     """
     tfm_any = as_siso_tf(P_n, "P_n", allow_discrete=True)
-    if tfm_any.dt not in (0, None):
+    if is_discrete(tfm_any):
         return _allpass_inverse_z(tfm_any, delay_samples)
     if delay_samples not in (None, 0):
         raise InvalidParameterError(
@@ -253,7 +253,7 @@ def inverse_row_polynomials(
         unit circle).
     """
     tfm_any = as_siso_tf(P_n, "P_n", allow_discrete=True)
-    if tfm_any.dt not in (0, None):
+    if is_discrete(tfm_any):
         num_p, den_p = tf_coefficients(tfm_any)
         inv = allpass_inverse(tfm_any, delay_samples=delay_samples)
         z_k = np.concatenate([[1.0], np.zeros(inv.delay_samples)])

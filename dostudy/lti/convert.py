@@ -192,7 +192,7 @@ def as_ss(sys, name: str = "model", *, siso: bool = False) -> control.StateSpace
     if isinstance(sys, control.StateSpace):
         if siso and (sys.ninputs != 1 or sys.noutputs != 1):
             raise NotSISOError(f"{name} must be SISO, got {sys.noutputs} output(s) x {sys.ninputs} input(s)")
-        if sys.dt not in (0, None):
+        if is_discrete(sys):
             raise ModelError(f"{name} must be continuous-time (dt=0), got dt={sys.dt}")
         for m, nm in ((sys.A, "A"), (sys.B, "B"), (sys.C, "C"), (sys.D, "D")):
             _check_finite_array(f"{name}.{nm}", np.asarray(m, dtype=float))

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import ImproperModelError, InvalidParameterError, ModelError
 from .balance import diagonal_balance, osborne_balance
-from .convert import as_siso_tf, relative_degree, tf_coefficients
+from .convert import as_siso_tf, is_discrete, relative_degree, tf_coefficients
 from .freqresp import freqresp
 from .gramians import gramian_factors
 
@@ -384,7 +384,7 @@ def _response_error(full: control.StateSpace, red: control.StateSpace) -> float:
     """Largest relative error of ``red`` against ``full``: pointwise on ``check_grid`` in s; in z up to
     Nyquist, relative to the peak gain."""
     dt = full.dt
-    if dt not in (0, None) and dt is not True:
+    if is_discrete(full) and dt is not True:
         nyq = math.pi / float(dt)
         angles = np.abs(np.angle(np.linalg.eigvals(np.asarray(full.A, dtype=float)))) / float(dt)
         w = np.unique(np.concatenate([np.geomspace(1e-6 * nyq, nyq, 800), angles[angles > 0]]))
@@ -436,7 +436,7 @@ def minimal_realization(sys: control.StateSpace, rtol: float, *, hsv_rtol: float
     if sys.nstates == 0:
         return sys
     dt = sys.dt
-    discrete = dt not in (0, None)
+    discrete = is_discrete(sys)
     D = np.atleast_2d(np.asarray(sys.D, dtype=float))
     bal = balanced_minimal(sys.A, sys.B, sys.C, discrete=discrete, hsv_rtol=hsv_rtol, tail_rtol=tail_rtol)
     # the Gramians' small Hankel values carry errors of ~sqrt(eps) in one scaling and not in the

@@ -52,7 +52,7 @@ from ..errors import (
     TimeBaseError,
 )
 from ..validation import as_1d_finite, check_finite, check_int, check_positive
-from .convert import finite_ss_matrices
+from .convert import finite_ss_matrices, is_discrete
 
 __all__ = [
     "SampleDelay",
@@ -139,7 +139,7 @@ def _continuous_arrays(sys, name: str = "sys"):
     """``(A, B, C, D)`` of a proper continuous-time model, with typed errors."""
     if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
         raise ModelError(f"{name} must be a control.StateSpace or TransferFunction, got {type(sys).__name__}")
-    if sys.dt not in (0, None):
+    if is_discrete(sys):
         raise ModelError(
             f"{name} must be continuous-time (dt=0), got dt={sys.dt!r}: it is already sampled; "
             "give the continuous plant"

@@ -30,7 +30,7 @@ from ..errors import (
     NotStabilizableError,
     VerificationError,
 )
-from ..lti.convert import ss_matrices, tf_coefficients
+from ..lti.convert import is_discrete, ss_matrices, tf_coefficients
 from ..lti.discrete import sample_time
 from ..lti.realize import cascade_realization
 
@@ -81,7 +81,7 @@ class GeneralizedPlant:
         sys = self.sys
         if not isinstance(sys, control.StateSpace):
             raise ModelError(f"GeneralizedPlant.sys must be a control.StateSpace, got {type(sys).__name__}")
-        if sys.dt not in (0, None):
+        if is_discrete(sys):
             sample_time(sys)  # discrete: dt > 0 finite, or True (raises ModelError otherwise)
         for name in ("nw", "nu", "nz", "ny"):
             v = getattr(self, name)
@@ -116,7 +116,7 @@ class GeneralizedPlant:
     @property
     def is_discrete(self) -> bool:
         """``dt > 0`` or ``dt=True``: stability is in the unit circle, frequencies ``z = e^{j theta}``."""
-        return self.sys.dt not in (0, None)
+        return is_discrete(self.sys)
 
     @property
     def sample_time(self) -> float:
@@ -373,9 +373,9 @@ def _siso_mats_any(sys, name):
     :func:`~dostudy.lti.realize.cascade_realization` as the same rational function (a
     realization is algebraic: it does not depend on whether the variable is ``s`` or ``z``).
     """
-    if isinstance(sys, control.StateSpace) and sys.dt not in (0, None):
+    if isinstance(sys, control.StateSpace) and is_discrete(sys):
         sys = control.ss(sys.A, sys.B, sys.C, sys.D)  # same matrices; the time base is the plant's
-    elif isinstance(sys, control.TransferFunction) and sys.dt not in (0, None):
+    elif isinstance(sys, control.TransferFunction) and is_discrete(sys):
         sys = control.tf(sys.num, sys.den)
     return _siso_mats(sys, name)
 

@@ -45,6 +45,7 @@ from ..errors import (
     RiccatiVerificationError,
 )
 from ..lti.balance import balance_arrays
+from ..lti.convert import is_discrete
 from ..lti.hinfnorm import hinf_norm, spectral_abscissa
 from .loop_shift import unshift_controller
 from .plant import GeneralizedPlant
@@ -100,12 +101,12 @@ def plant_state_space(P, nmeas, ncon, *,
         sys = control.ss(sys)
     if not isinstance(sys, control.StateSpace):
         raise ModelError(f"expected a control.StateSpace or GeneralizedPlant, got {type(P).__name__}")
-    if discrete is False and sys.dt not in (0, None):
+    if discrete is False and is_discrete(sys):
         raise ModelError(
             f"the Riccati route handles continuous-time plants only (dt=0), got dt={sys.dt}; for a "
             "discrete-time plant use dostudy.synthesis.riccati_discrete.riccati_hinfsyn_discrete (sb10dd)"
         )
-    if discrete is True and sys.dt in (0, None):
+    if discrete is True and not is_discrete(sys):
         raise ModelError(f"the discrete Riccati route needs a discrete-time plant (dt > 0), got dt={sys.dt}")
     if nmeas is None or ncon is None:
         raise InvalidParameterError("give nmeas and ncon (numbers of measurements and controls)")
@@ -207,7 +208,7 @@ def regularize(P, eps: float, nmeas: int | None = None, ncon: int | None = None,
         D_new[nz + kz:, nw:nw + kv] = eps * np.eye(ny)
     if kz:
         D_new[nz:nz + kz, nw + kv:] = eps * np.eye(nu)
-    if sys.dt in (0, None):
+    if not is_discrete(sys):
         out = control.ss(A, B_new, C_new, D_new)
     else:  # a discrete plant stays on its time base
         out = control.ss(A, B_new, C_new, D_new, sys.dt)

@@ -17,12 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ...models.nss import nss_loop_gains
 from .config import NSS_DO_CONFIG, NSSDOConfig
 from .designs import (
     NSSDesign,
     benchmark_plants,
-    case_loop,
+    design_cases,
     equal_r1_conventional,
     proposed_design,
     reference_design,
@@ -69,23 +68,18 @@ def disturbance_breakdown(version: int, designs: dict) -> pd.DataFrame:
     params = load_disturbance_parameters()
     rev, _ = rro_revolution(params, pl.params.sample_time)
     rows = []
-    for name, d in designs.items():
-        if not isinstance(d, NSSDesign):
-            continue
-        for g in nss_loop_gains(pl.params):
-            for model, P in enumerate(pl.P_pert, start=1):
-                case = case_loop(pl, P, d.slow_controller, loop_gain=g)
-                row = {"design": name, "model": model, "loop_gain": g, "stable": case.stable}
-                if case.stable:
-                    v = stationary_pes_variance(case, params)
-                    r = periodic_rro_response(case, rev)
-                    row.update(var_force=v.force, var_sensor_noise=v.sensor_noise, var_flutter=v.flutter,
-                               var_random=v.total, nrpe_3sigma_exact=v.nrpe_3sigma,
-                               rro_rpe_pp_exact=100.0 * float(r.max() - r.min()),
-                               sigma_force=100 * math.sqrt(v.force),
-                               sigma_sensor_noise=100 * math.sqrt(v.sensor_noise),
-                               sigma_flutter=100 * math.sqrt(v.flutter), sigma_rro=100 * float(np.std(r)))
-                rows.append(row)
+    for name, _, g, model, case in design_cases(pl, designs):
+        row = {"design": name, "model": model, "loop_gain": g, "stable": case.stable}
+        if case.stable:
+            v = stationary_pes_variance(case, params)
+            r = periodic_rro_response(case, rev)
+            row.update(var_force=v.force, var_sensor_noise=v.sensor_noise, var_flutter=v.flutter,
+                       var_random=v.total, nrpe_3sigma_exact=v.nrpe_3sigma,
+                       rro_rpe_pp_exact=100.0 * float(r.max() - r.min()),
+                       sigma_force=100 * math.sqrt(v.force),
+                       sigma_sensor_noise=100 * math.sqrt(v.sensor_noise),
+                       sigma_flutter=100 * math.sqrt(v.flutter), sigma_rro=100 * float(np.std(r)))
+        rows.append(row)
     return pd.DataFrame(rows)
 
 

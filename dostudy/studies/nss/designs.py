@@ -54,7 +54,7 @@ from ...errors import InvalidParameterError, OptimizationError
 from ...lti.freqresp import freqresp
 from ...lti.hinfnorm import hinf_norm
 from ...lti.sampling import zoh_with_delay
-from ...models.nss import NSSPlants, nss_plants
+from ...models.nss import NSSPlants, nss_loop_gains, nss_plants
 from ...models.weights import sp_weight
 from ...synthesis.design import QDesign, design_q
 from ...validation import check_positive
@@ -77,6 +77,7 @@ __all__ = [
     "nominal_choice_effect",
     "case_loop",
     "reference_design",
+    "design_cases",
 ]
 
 
@@ -203,6 +204,21 @@ def _with_do(plants: NSSPlants, C_DO: control.StateSpace) -> control.StateSpace:
     if err > PARALLEL_MINREAL_RTOL:
         return full
     return control.ss(red.A, red.B, red.C, red.D, plants.params.sample_time)
+
+
+def design_cases(plants: NSSPlants, designs: dict):
+    """Every :class:`NSSDesign` of ``designs`` on every case of ``plants``, in the benchmark's order.
+
+    Yields ``(name, design, loop_gain, model, case)``: the designs in the order of the dict, then the
+    loop gains (:func:`~dostudy.models.nss.nss_loop_gains`), then the models (1-based, ``P_pert``);
+    ``case`` is :func:`case_loop`. Entries of ``designs`` that are not designs (data) are skipped.
+    """
+    for name, d in designs.items():
+        if not isinstance(d, NSSDesign):
+            continue
+        for g in nss_loop_gains(plants.params):
+            for model, P in enumerate(plants.P_pert, start=1):
+                yield name, d, g, model, case_loop(plants, P, d.slow_controller, loop_gain=g)
 
 
 def reference_design(version: int = 2) -> NSSDesign:

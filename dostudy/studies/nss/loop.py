@@ -48,6 +48,7 @@ import numpy as np
 from scipy import signal
 
 from ...errors import IllPosedError, InvalidParameterError, ModelError, SimulationError, TimeBaseError
+from ...lti.convert import is_discrete
 from ...lti.sampling import zoh_with_delay
 from ...validation import check_positive
 
@@ -144,7 +145,7 @@ def discrete_siso(sys, dt: float, name: str) -> StateSpaceArrays:
         raise ModelError(f"{name} must be a control.StateSpace or TransferFunction, got {type(sys).__name__}")
     if sys.ninputs != 1 or sys.noutputs != 1:
         raise ModelError(f"{name} must be SISO, got {sys.noutputs} outputs x {sys.ninputs} inputs")
-    if sys.dt in (0, None) or sys.dt is True or not math.isclose(float(sys.dt), dt, rel_tol=1e-9):
+    if not is_discrete(sys) or sys.dt is True or not math.isclose(float(sys.dt), dt, rel_tol=1e-9):
         raise TimeBaseError(
             f"{name} must be discrete with dt = {dt!r} s, got dt = {sys.dt!r}; sample it at {dt!r} s")
     ss = control.ss(sys) if isinstance(sys, control.TransferFunction) else sys

@@ -58,7 +58,7 @@ from .config import NSS_DO_CONFIG, NSSDOConfig
 from .designs import (
     NSSDesign,
     benchmark_plants,
-    case_loop,
+    design_cases,
     design_weights,
     do_plant,
     proposed_design,
@@ -328,24 +328,17 @@ def failing_cases(version: int, designs: dict) -> pd.DataFrame:
     pl = benchmark_plants(version)
     ts = pl.params.sample_time
     rows = []
-    for name, d in designs.items():
-        if not isinstance(d, NSSDesign):
+    for name, _, g, model, case in design_cases(pl, designs):
+        if case.stable:
             continue
-        for g in nss_loop_gains(pl.params):
-            for model, P in enumerate(pl.P_pert, start=1):
-                case = case_loop(pl, P, d.slow_controller, loop_gain=g)
-                if case.stable:
-                    continue
-                poles = case.poles
-                p = poles[int(np.argmax(np.abs(poles)))]
-                m = discrete_margins(case)
-                rows.append({"design": name, "model": model, "pert_idx": pl.pert_idx[model - 1],
-                             "loop_gain": g,
-                             "spectral_radius": case.spectral_radius,
-                             "unstable_pole_hz": abs(float(np.angle(p))) / (2 * math.pi * ts),
-                             "crossover_hz": m.crossover_hz, "gain_margin_db": m.gain_margin_db,
-                             "phase_margin_deg": m.phase_margin_deg,
-                             "sensitivity_peak_db": m.sensitivity_peak_db})
+        poles = case.poles
+        p = poles[int(np.argmax(np.abs(poles)))]
+        m = discrete_margins(case)
+        rows.append({"design": name, "model": model, "pert_idx": pl.pert_idx[model - 1], "loop_gain": g,
+                     "spectral_radius": case.spectral_radius,
+                     "unstable_pole_hz": abs(float(np.angle(p))) / (2 * math.pi * ts),
+                     "crossover_hz": m.crossover_hz, "gain_margin_db": m.gain_margin_db,
+                     "phase_margin_deg": m.phase_margin_deg, "sensitivity_peak_db": m.sensitivity_peak_db})
     cols = ["design", "model", "pert_idx", "loop_gain", "spectral_radius", "unstable_pole_hz", "crossover_hz",
             "gain_margin_db", "phase_margin_deg", "sensitivity_peak_db"]
     return pd.DataFrame(rows, columns=cols)
