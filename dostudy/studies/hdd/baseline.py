@@ -74,7 +74,7 @@ __all__ = [
 #: The paper's numbers (Section 4) the search tries to reproduce.
 PAPER_S_LOW_HZ = CONFIG.paper_S_band_hz[0]
 PAPER_T_LOW_HZ = CONFIG.paper_T_band_hz[0]
-PAPER_PES_PCT = 10.8
+PAPER_PES_PCT = CONFIG.paper_pes_improvement_pct
 #: Tolerances of the match: the claims rules ``band`` (one-third octave) and ``rel`` (5 %),
 #: :data:`.claims.BAND_FACTOR` and :data:`.claims.REL_TOL` (not imported: see above).
 EDGE_FACTOR = 2.0 ** (1.0 / 3.0)

@@ -499,10 +499,10 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "claim",
         "Abstract, Sec. 4, Fig. 11",
         "accumulated PES improvement",
-        "10.8 %",
+        f"{CONFIG.paper_pes_improvement_pct:g} %",
         f"{p:.1f} %",
         RULES["rel"],
-        status_rel(p, 10.8),
+        status_rel(p, CONFIG.paper_pes_improvement_pct),
         f"{it.disturbance} simulated disturbance, accumulation = {it.accumulation}, against {ref_txt}; exact "
         f"value {h['pes_improvement_analytic_pct']:.1f} %. The paper's Figure 11 is a measured PSD (an HDD "
         f"with its real disturbances); this one is simulated with a stated spectrum {tag}",

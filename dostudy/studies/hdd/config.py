@@ -82,6 +82,8 @@ class StudyConfig:
         Grid of the improvement-band search ``(f_min [Hz], f_max [Hz], points)``.
     paper_S_band_hz, paper_T_band_hz : (float, float)
         The bands the paper reports for ``u_Pin/d`` and ``y/d`` [Hz] (Section 4).
+    paper_pes_improvement_pct : float
+        The accumulated-PES improvement the paper reports (Abstract, Section 4, Figure 11) [%].
     noise_weight_gains : tuple of float
         The ladder of sensor-noise weight levels tried, in increasing order, after the
         paper's own problem when the study picks its realizable Q (:mod:`.design_level`).
@@ -155,6 +157,7 @@ class StudyConfig:
     band_grid_hz: tuple[float, float, int] = (1.0, 1.0e5, 3000)
     paper_S_band_hz: tuple[float, float] = (500.0, 3000.0)
     paper_T_band_hz: tuple[float, float] = (430.0, 3000.0)
+    paper_pes_improvement_pct: float = 10.8
     noise_weight_gains: tuple[float, ...] = (1e-4, 1e-3, 3e-3, 1e-2, 3e-2)
     noise_weight_corner_hz: float = 2.0e4
     noise_weight_hf_ratio: float = 100.0
@@ -188,7 +191,7 @@ class StudyConfig:
             set_(k, v)
         for k in ("outer_crossover_hz", "regulator_zeta", "estimator_ratio", "estimator_zeta", "w1_cutoff_hz",
                   "fs_hz", "pes_duration_s", "fig9_duration_s", "noise_weight_corner_hz",
-                  "noise_weight_hf_ratio", "q_rolloff_hz"):
+                  "noise_weight_hf_ratio", "q_rolloff_hz", "paper_pes_improvement_pct"):
             set_(k, check_positive(k, getattr(self, k)))
         set_("q_rolloff_max_db", check_finite("q_rolloff_max_db", self.q_rolloff_max_db))
         set_("cdo_excess_max_db", check_finite("cdo_excess_max_db", self.cdo_excess_max_db))
