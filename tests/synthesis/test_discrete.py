@@ -313,8 +313,9 @@ class TestHDD:
 
     @pytest.mark.lmi_accuracy
     def test_lmi_forced_is_near_the_riccati_route(self, problems, auto):
-        # measured: verified 2.98746 (+0.07 % of the Riccati route's 2.98540) on an Intel CPU,
-        # 2.98940 (+0.13 %) on an AMD EPYC with the same wheels: the singular optimum's IPM answer
+        # measured: verified 2.98746 (+0.07 % of the Riccati route's 2.98540) on the CPU the outputs
+        # were made on, 2.98940 (+0.13 %) on an AMD EPYC with the same wheels: the singular optimum's
+        # interior-point answer
         G = problems[(TS_26K4, False)][0]
         ric = auto[(TS_26K4, False)].verified_gamma
         assert hinfsyn(G, method="lmi").verified_gamma <= ric * (1 + 1e-3)
