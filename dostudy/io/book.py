@@ -59,16 +59,10 @@ def book_recordings_dir(start=None, *, create: bool = True) -> Path:
     if env:
         out = Path(env)
     else:
-        here = Path(start if start is not None else Path.cwd()).resolve()
-        for d in (here, *here.parents):
-            if (d / "book" / "_config.yml").is_file():
-                out = d / "book" / "recordings"
-                break
-        else:
-            raise RecordingError(
-                f"no book/_config.yml above {str(here)!r}: run from inside the dostudy repository "
-                f"or set {RECORDINGS_DIR_ENV}"
-            )
+        try:
+            out = repository_root(start) / "book" / "recordings"
+        except RecordingError as exc:
+            raise RecordingError(f"{exc}, or set {RECORDINGS_DIR_ENV}") from None
     if create:
         out.mkdir(parents=True, exist_ok=True)
     return out

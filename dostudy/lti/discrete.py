@@ -20,7 +20,6 @@ import scipy.linalg
 import scipy.optimize
 
 from ..errors import InvalidParameterError, ModelError
-from .convert import finite_ss_matrices
 
 __all__ = [
     "sigma_max_unit_circle",
@@ -98,10 +97,6 @@ def equivalent_abscissa(rho: float, dt: float) -> float:
     if not (rho >= 0 and math.isfinite(rho)):
         raise InvalidParameterError(f"rho must be finite and >= 0, got {rho!r}")
     return -math.inf if rho == 0.0 else math.log(rho) / dt
-
-
-def _arrays(sys):
-    return finite_ss_matrices(sys)
 
 
 def sigma_max_unit_circle(A, B, C, D, thetas) -> np.ndarray:

@@ -383,10 +383,6 @@ class DiscreteHinfNormResult(HinfNormResult):
     route: str
 
 
-def _arrays(sys):
-    return finite_ss_matrices(sys)
-
-
 def _pencil(A, B, C, D):
     """``(M, N)``: ``1`` is a singular value of ``G(z)``, ``|z| = 1``, iff ``det(M - z N) = 0``.
 
@@ -486,7 +482,7 @@ def hinf_norm_discrete_details(
     if method not in METHODS:
         raise InvalidParameterError(f"method must be one of {METHODS}, got {method!r}")
     dt = sample_time(sys)
-    A, B, C, D = _arrays(sys)
+    A, B, C, D = finite_ss_matrices(sys)
     n = A.shape[0]
 
     def result(g, th, it, route):

@@ -25,6 +25,7 @@ import scipy.linalg
 
 from ..errors import InvalidParameterError
 from .balance import balance_arrays
+from .convert import is_discrete
 
 __all__ = ["output_variance", "white_noise_variance"]
 
@@ -90,7 +91,7 @@ def white_noise_variance(sys) -> float:
     >>> round(white_noise_variance(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 1e-3)), 12)
     1.333333333333
     """
-    if getattr(sys, "dt", 0) in (0, None):
+    if not is_discrete(sys):
         raise InvalidParameterError(
             "white_noise_variance needs a discrete model (dt > 0); sample a continuous one first "
             "(e.g. the ZOH discretization of the study's held white disturbance)"

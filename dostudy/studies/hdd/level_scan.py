@@ -82,7 +82,7 @@ def design_level_table(gains=None):
         })
     out = pd.DataFrame(rows)
     g0 = out.loc[out["noise_gain"] == 0.0, "objective_gamma"]
-    ref = float(g0.iloc[0]) if len(g0) else float(build_study(design_level="paper").q_design.gamma)
+    ref = float(g0.iloc[0]) if len(g0) else float(base.q_design.gamma)
     out["gamma_cost_pct"] = 100.0 * (out["objective_gamma"] / ref - 1.0)
     return out
 
