@@ -163,8 +163,9 @@ def relative_degree(sys) -> int:
     return (len(den) - 1) - (len(num) - 1)
 
 
-def as_ss(sys, name: str = "model", *, siso: bool = False) -> control.StateSpace:
-    """A validated continuous-time :class:`control.StateSpace` for ``sys``.
+def as_ss(sys, name: str = "model", *, siso: bool = False,
+          allow_discrete: bool = False) -> control.StateSpace:
+    """A validated continuous-time (or, with ``allow_discrete``, any) :class:`control.StateSpace` for ``sys``.
 
     A transfer function is converted with :func:`control.ss` (python-control's own
     realization; use :func:`dostudy.lti.realize.realize` for a well-scaled one).
@@ -177,11 +178,13 @@ def as_ss(sys, name: str = "model", *, siso: bool = False) -> control.StateSpace
     siso : bool
         Require one input and one output (the transfer function is then normalized by
         :func:`as_siso_tf` first).
+    allow_discrete : bool
+        Accept a discrete-time model (its sample time is kept).
 
     Raises
     ------
     NotSISOError, ModelError, InvalidParameterError
-        Not an LTI model, not SISO when required, discrete-time, or NaN/inf entries.
+        Not an LTI model, not SISO when required, discrete-time (unless allowed), or NaN/inf entries.
 
     Examples
     --------
@@ -192,16 +195,16 @@ def as_ss(sys, name: str = "model", *, siso: bool = False) -> control.StateSpace
     if isinstance(sys, control.StateSpace):
         if siso and (sys.ninputs != 1 or sys.noutputs != 1):
             raise NotSISOError(f"{name} must be SISO, got {sys.noutputs} output(s) x {sys.ninputs} input(s)")
-        if is_discrete(sys):
+        if is_discrete(sys) and not allow_discrete:
             raise ModelError(f"{name} must be continuous-time (dt=0), got dt={sys.dt}")
         for m, nm in ((sys.A, "A"), (sys.B, "B"), (sys.C, "C"), (sys.D, "D")):
             _check_finite_array(f"{name}.{nm}", np.asarray(m, dtype=float))
         return sys
     if siso:
-        return control.ss(as_siso_tf(sys, name))
+        return control.ss(as_siso_tf(sys, name, allow_discrete=allow_discrete))
     if not isinstance(sys, control.TransferFunction):
         raise ModelError(f"{name} must be a control.StateSpace or TransferFunction, got {type(sys).__name__}")
-    return as_ss(control.ss(sys), name)
+    return as_ss(control.ss(sys), name, allow_discrete=allow_discrete)
 
 
 def ss_matrices(sys: control.StateSpace) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

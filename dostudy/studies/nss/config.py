@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from ...errors import InvalidParameterError
 from ...validation import check_finite, check_int, check_positive
 
-__all__ = ["NSSDOConfig", "NSS_DO_CONFIG"]
+__all__ = ["NSSDOConfig", "NSS_DO_CONFIG", "ImprovedDOConfig", "IMPROVED_DO_CONFIG"]
 
 
 @dataclass(frozen=True)
@@ -149,3 +149,63 @@ class NSSDOConfig:
 
 
 NSS_DO_CONFIG = NSSDOConfig()
+
+
+@dataclass(frozen=True)
+class ImprovedDOConfig:
+    """The choices of the disturbance-aware, certified add-on DO (:mod:`~.improved`; frozen, validated).
+
+    Attributes
+    ----------
+    taps : int
+        FIR length of ``Q`` at ``Ts`` [samples]: 64 (1.7 ms).  On v2 the nominal optimum within the
+        basis, without certificate, is 7.13 / 6.94 / 6.83 / 6.64 / 6.59 %TP for 24 / 48 / 96 / 192 /
+        384 taps; 64 keeps the design within a minute.
+    nominal_weight : float
+        Blend of the nominal (model 1, gain 1) and the worst-case rms in the objective [-]: 0.5.
+    certificate_margin : float
+        ``Re(Q H_i) <= 1 - margin`` on every case [-]: 0.5, so ``|1 - Q H_i| >= 0.5`` (the DO at most
+        doubles any case's sensitivity through the perturbation loop).
+    certificate_stride : int
+        The certificate and the sensitivity limit sit on every 8th design-grid point; the certificate
+        is re-checked on :attr:`check_points`.
+    sensitivity_peak_db : float
+        ``max |S|`` of every case with the DO [dB]: 13.3, the reference's worst case on v2.
+    iterations : int
+        Frozen-denominator iterations: 4 (the worst case settles to 0.05 %TP after the third).
+    grid_points : int
+        Design grid on ``[0, pi]``: 8192 (1.6 Hz spacing at ``Ts``; the narrowest flutter resonance,
+        5 kHz with zeta 0.002, is 20 Hz wide); the grid variance of the reference loop equals the
+        Lyapunov variance to 1e-12 relative.
+    check_points : int
+        Grid of the independent certificate check: 65536.
+    reference_line_taps : int
+        FIR length of the uncertified nominal optimum (the reference line): 768 (20 ms; 384 taps
+        give the same NRPE to 0.02 %TP).
+    """
+
+    taps: int = 64
+    nominal_weight: float = 0.5
+    certificate_margin: float = 0.5
+    certificate_stride: int = 8
+    sensitivity_peak_db: float = 13.3
+    iterations: int = 4
+    grid_points: int = 8192
+    check_points: int = 65536
+    reference_line_taps: int = 768
+
+    def __post_init__(self) -> None:
+        for name in ("taps", "certificate_stride", "iterations", "grid_points", "check_points",
+                     "reference_line_taps"):
+            if check_int(name, getattr(self, name)) < 1:
+                raise InvalidParameterError(f"{name} must be >= 1, got {getattr(self, name)!r}")
+        if not 0.0 <= check_finite("nominal_weight", self.nominal_weight) <= 1.0:
+            raise InvalidParameterError(f"nominal_weight must lie in [0, 1], got {self.nominal_weight!r}")
+        if not 0.0 < check_finite("certificate_margin", self.certificate_margin) < 1.0:
+            raise InvalidParameterError(
+                f"certificate_margin must lie in (0, 1), got {self.certificate_margin!r}")
+        check_positive("sensitivity_peak_db", self.sensitivity_peak_db)
+
+
+#: The configuration of the improved DO.
+IMPROVED_DO_CONFIG = ImprovedDOConfig()
