@@ -37,6 +37,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError, OptimizationError, TimeBaseError
 from ..validation import check_int, check_positive
+from ..lti.realize import balanced_minimal
 from .youla import AddOnParametrization, _response
 
 __all__ = [
@@ -49,6 +50,7 @@ __all__ = [
     "design_case",
     "design_addon",
     "certify_addon",
+    "reduced_q",
 ]
 
 
@@ -405,3 +407,29 @@ def certify_addon(param: AddOnParametrization, Q, plant_responses, z: np.ndarray
         peaks.append(20 * math.log10(float(np.max(np.abs(S * (1 + q * N) / (1 - q * H))))))
     v = np.array(vals)
     return AddOnCertificate(v, np.array(peaks), bool(np.all(v < 1.0)), int(z.size))
+
+
+def reduced_q(Q, tail_rtol: float) -> tuple[control.StateSpace, float]:
+    """Balanced truncation of a stable ``Q`` with the bound ``||Q - Q_r||_inf <= bound``.
+
+    The states are cut as long as twice the sum of the removed Hankel values stays within
+    ``tail_rtol`` times the largest (:func:`~dostudy.lti.realize.balanced_minimal`); the feed-through
+    is kept.  A certificate value ``v_i = max Re(Q H_i)`` then moves by at most
+    ``bound * max |H_i|``, and :func:`certify_addon` re-checks ``Q_r`` itself.
+
+    Returns
+    -------
+    (control.StateSpace, float)
+        ``Q_r`` and ``bound`` (twice the removed Hankel values).
+    """
+    Qs = control.ss(Q)
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (Qs.A, Qs.B, Qs.C, Qs.D))
+    check_positive("tail_rtol", tail_rtol)
+    if A.shape[0] == 0:
+        return Qs, 0.0
+    out = balanced_minimal(A, B, C, discrete=True, tail_rtol=tail_rtol)
+    if out is None:
+        raise InvalidParameterError("Q is not stable: no balanced truncation")
+    Ar, Br, Cr, hsv = out
+    bound = 2.0 * float(np.sum(np.sort(hsv)[::-1][Ar.shape[0]:]))
+    return control.ss(Ar, Br, Cr, D, Qs.dt), bound

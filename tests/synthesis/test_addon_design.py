@@ -15,6 +15,7 @@ from dostudy.synthesis.addon_design import (
     certify_addon,
     design_addon,
     design_case,
+    reduced_q,
     unit_circle_grid,
 )
 from dostudy.synthesis.youla import addon_parametrization
@@ -178,3 +179,14 @@ def test_bad_options_and_inputs_are_rejected():
     )
     with pytest.raises(TimeBaseError):
         design_addon(cont, [], theta, np.ones(theta.size))
+
+
+def test_a_reduced_q_keeps_its_bound_and_the_certificate(design, problem):
+    par, *_ = problem
+    Qr, bound = reduced_q(design.Q, 1e-3)
+    assert Qr.nstates < design.Q.nstates
+    theta, _ = unit_circle_grid(8192)
+    z = np.exp(1j * theta)
+    err = np.max(np.abs(_resp(Qr, z) - _resp(design.Q, z)))
+    assert err <= bound * (1 + 1e-9) + 1e-12
+    assert certify_addon(par, Qr, [_resp(P, z) for P in PLANTS], z).certified

@@ -179,6 +179,11 @@ class ImprovedDOConfig:
         Lyapunov variance to 1e-12 relative.
     check_points : int
         Grid of the independent certificate check: 65536.
+    q_reduction_rtol : float
+        Balanced truncation of the FIR ``Q`` (:func:`~dostudy.synthesis.addon_design.reduced_q`): the
+        removed tail is at most this fraction of the largest Hankel value [-].  The FIR's
+        shift register has one defective eigenvalue at ``z = 0`` that the modal PES simulation cannot
+        use; the balanced ``Q_r`` has distinct poles, and its certificate is re-checked.
     reference_line_taps : int
         FIR length of the uncertified nominal optimum (the reference line): 768 (20 ms; 384 taps
         give the same NRPE to 0.02 %TP).
@@ -192,6 +197,7 @@ class ImprovedDOConfig:
     iterations: int = 4
     grid_points: int = 8192
     check_points: int = 65536
+    q_reduction_rtol: float = 1e-4
     reference_line_taps: int = 768
 
     def __post_init__(self) -> None:
@@ -205,6 +211,8 @@ class ImprovedDOConfig:
             raise InvalidParameterError(
                 f"certificate_margin must lie in (0, 1), got {self.certificate_margin!r}")
         check_positive("sensitivity_peak_db", self.sensitivity_peak_db)
+        if not 0.0 < check_finite("q_reduction_rtol", self.q_reduction_rtol) < 1.0:
+            raise InvalidParameterError(f"q_reduction_rtol must lie in (0, 1), got {self.q_reduction_rtol!r}")
 
 
 #: The configuration of the improved DO.

@@ -40,6 +40,7 @@ from ...synthesis.addon_design import (
     certify_addon,
     design_addon,
     design_case,
+    reduced_q,
     unit_circle_grid,
 )
 from ...synthesis.youla import AddOnParametrization, addon_parametrization
@@ -154,8 +155,9 @@ def improved_design(
 ) -> tuple[NSSDesign, AddOnDesign]:
     """The certified disturbance-aware DO of ``version`` (``objective`` ``"h2"`` or ``"hinf"``).
 
-    Returns the :class:`~.designs.NSSDesign` (``slow_controller`` is ``K(Q)``, ``C_DO`` the add-on
-    alone) and the :class:`~dostudy.synthesis.addon_design.AddOnDesign` with its history.
+    Returns the :class:`~.designs.NSSDesign` (``slow_controller`` is ``K(Q_r)`` with the balanced
+    truncation ``Q_r`` of the FIR, ``C_DO`` the add-on alone) and the
+    :class:`~dostudy.synthesis.addon_design.AddOnDesign` of the FIR with its history.
     """
     prob = problem if problem is not None else design_problem(version, config.grid_points)
     opts = AddOnOptions(
@@ -168,17 +170,19 @@ def improved_design(
         iterations=config.iterations,
     )
     des = design_addon(prob.parametrization, prob.cases, prob.theta, prob.weights, opts)
+    Q_r, bound = reduced_q(des.Q, config.q_reduction_rtol)
+    par = prob.parametrization
     name = "improved_h2" if objective == "h2" else "improved_hinf"
     info = {
         "taps": config.taps,
+        "Q": Q_r,
+        "q_order": Q_r.nstates,
+        "q_reduction_bound": bound,
         "nominal_nrpe_grid": 300 * float(des.rms[0]),
         "worst_nrpe_grid": 300 * float(des.rms.max()),
         "certificate_value": des.certificate_value,
     }
-    return (
-        NSSDesign(name, version, "P_f", des.controller, prob.parametrization.add_on(des.Q), info=info),
-        des,
-    )
+    return NSSDesign(name, version, "P_f", par.controller(Q_r), par.add_on(Q_r), info=info), des
 
 
 def reference_line(
@@ -206,12 +210,12 @@ def reference_line(
     }
 
 
-def certify_on_cases(design: AddOnDesign, version: int, *, points: int = IMPROVED_DO_CONFIG.check_points):
-    """:func:`~dostudy.synthesis.addon_design.certify_addon` on a denser grid than the design's."""
+def certify_on_cases(Q, version: int, *, points: int = IMPROVED_DO_CONFIG.check_points):
+    """:func:`~dostudy.synthesis.addon_design.certify_addon` of ``Q`` on a denser grid than the design's."""
     prob = design_problem(version)
     theta, _ = unit_circle_grid(points)
     z = np.exp(1j * theta)
-    return certify_addon(prob.parametrization, design.Q, case_responses(version, z), z)
+    return certify_addon(prob.parametrization, Q, case_responses(version, z), z)
 
 
 def realized_case_loops(slow_controller, version: int):

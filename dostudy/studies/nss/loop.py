@@ -33,8 +33,8 @@ so hidden modes are included (``|lambda^M| < 1`` iff ``|lambda| < 1``).
 
 The PES is simulated in the closed loop's modal coordinates (one complex first-order
 :func:`scipy.signal.lfilter` per eigenvalue, conjugates paired), checked at build time against
-the plain state recursion; :func:`simulate_multirate_direct` is the sample-by-sample reference
-that proves the wiring.
+the plain state recursion (which runs instead when the check fails);
+:func:`simulate_multirate_direct` is the sample-by-sample reference that proves the wiring.
 """
 
 from __future__ import annotations
@@ -353,8 +353,13 @@ def simulate_pes(case: CaseLoop, output_disturbance: np.ndarray, force: np.ndarr
     InvalidParameterError
         Lengths do not match.
     SimulationError
-        The closed loop is unstable, or its modal form fails the check against the plain
-        recursion (eigenvectors too ill-conditioned); the message says what to do.
+        The closed loop is unstable.
+
+    Notes
+    -----
+    The modal form is used when it reproduces the plain recursion's first 400 impulse-response
+    samples to :data:`MODAL_CHECK_RTOL`; otherwise (ill-conditioned eigenvectors) the plain
+    state recursion runs instead.
     """
     d = np.asarray(output_disturbance, dtype=float)
     f = np.asarray(force, dtype=float)
@@ -385,9 +390,10 @@ def simulate_pes(case: CaseLoop, output_disturbance: np.ndarray, force: np.ndarr
     got = _modal_run(lam_k, Bm_k, Cm_k, weight, D, imp)
     err = float(np.max(np.abs(got - ref)) / max(float(np.max(np.abs(ref))), 1e-300))
     if not err <= MODAL_CHECK_RTOL:
-        raise SimulationError(f"modal simulation inaccurate (relative error {err:.1e} > "
-                              f"{MODAL_CHECK_RTOL:.0e}): the closed loop's eigenvectors are ill-conditioned; "
-                              "use simulate_multirate_direct")
+        # nearly repeated eigenvalues (e.g. an observer-based DO whose error dynamics sit next to
+        # the loop's own modes): the plain recursion, slower (about 2 s per 220 000 samples) but exact
+        y = _recursion(cl.A, cl.B, C, D, W)
+        return y[0] if outputs == "pes" else y
     y = _modal_run(lam_k, Bm_k, Cm_k, weight, D, W)
     return y[0] if outputs == "pes" else y
 

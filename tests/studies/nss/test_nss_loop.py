@@ -216,3 +216,25 @@ def test_an_unstable_case_still_has_its_sensitivity_peak_on_the_circle(plants_v2
     m_nom = discrete_margins(make_case(plants_v2, 1, 1.0, controllers))
     assert m.lower_gain_margin_db < 0 < m.gain_margin_db
     assert_allclose(3.0 * 10 ** (m.lower_gain_margin_db / 20), 10 ** (m_nom.gain_margin_db / 20), rtol=1e-9)
+
+
+def test_a_defective_closed_loop_is_simulated_by_the_plain_recursion():
+    """A closed loop with a Jordan block has no eigenvector basis: the modal form fails its check and
+    the plain recursion runs instead (the PES equals scipy's dlsim of the same loop)."""
+    from scipy import signal
+
+    from dostudy.studies.nss.loop import CaseLoop
+
+    A = np.array([[0.5, 1.0], [0.0, 0.5]])
+    B = np.array([[0.0, 0.0], [1.0, 0.3]])           # inputs [d, f_0]
+    C = np.array([[1.0, 0.0], [0.0, 1.0]])           # outputs [PES, u_s]
+    D = np.zeros((2, 2))
+    cl = StateSpaceArrays(A, B, C, D, 1.0)
+    one = StateSpaceArrays(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), np.zeros((1, 2)), 1.0)
+    case = CaseLoop(1.0, 1, 1.0, one, one, cl)
+    assert not ModalResponse(StateSpaceArrays(A, B[:, :1], C[:1], D[:1, :1], 1.0)).modal
+    rng = np.random.default_rng(0)
+    d, f = rng.normal(size=300), rng.normal(size=300)
+    pes = simulate_pes(case, d, f)
+    _, ref, _ = signal.dlsim((A, B, C[:1], D[:1], 1.0), np.column_stack([d, f]))
+    assert_allclose(pes, ref[:, 0], rtol=1e-12, atol=1e-12)
