@@ -30,7 +30,6 @@ models built from the configuration are in [rad/s] (the unit of the library).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,7 +53,7 @@ from .config_multirate import (
     multirate_outer,
     nss_plant,
 )
-from .tables import ConfigError, Table
+from .tables import ConfigError, Table, read_toml
 
 __all__ = [
     "ConfigError",
@@ -521,13 +520,7 @@ def load_config(path) -> DesignConfig:
     """
     p = Path(path)
     file = p.name
-    try:
-        with p.open("rb") as fh:
-            raw = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"configuration file not found: {str(p)!r}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"not valid TOML: {exc} ({file})") from None
+    raw = read_toml(p)
     unknown = sorted(set(raw) - set(SECTIONS))
     if unknown:
         raise ConfigError(f"unknown section(s) {', '.join(f'[{u}]' for u in unknown)}; allowed: "

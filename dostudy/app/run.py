@@ -17,6 +17,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from .addon import is_addon_config, run_addon_design
 from .config import ConfigError, load_config
 from .design import DesignFailure, Stages, run_pipeline
 from .report import write_artefacts
@@ -51,6 +52,8 @@ def run_design(config_path, out_dir=None, *, quiet: bool = False, stdout=None, s
     def progress(line: str) -> None:
         print(f"[dostudy design] {line}", file=stderr, flush=True)
 
+    if is_addon_config(config_path):
+        return _run_addon(config_path, out_dir, None if quiet else progress, stdout, stderr)
     try:
         cfg = load_config(config_path)
     except ConfigError as exc:
@@ -71,5 +74,27 @@ def run_design(config_path, out_dir=None, *, quiet: bool = False, stdout=None, s
     if res.failures:
         print(f"DesignFailure: design failed at stage 'checks': {'; '.join(res.failures)} "
               f"(the report in {out} shows the details)", file=stderr)
+        return EXIT_DESIGN_FAILURE
+    return EXIT_OK
+
+
+def _run_addon(config_path, out_dir, progress, stdout, stderr) -> int:
+    """The ``[addon]`` route (:mod:`dostudy.app.addon`): exit 1 unless certified and every case stable."""
+    try:
+        summary, files = run_addon_design(config_path, out_dir, progress=progress)
+    except ConfigError as exc:
+        print(f"ConfigError: {exc}", file=stderr)
+        return EXIT_CONFIG_ERROR
+    s = summary
+    print(f"add-on DO on v{s['version']} ({s['objective']}): certificate max Re(Q H) = "
+          f"{s['certificate_value']:.4f} ({'certified' if s['certified'] else 'NOT certified'}); "
+          f"{s['stable_cases']}/{s['cases']} cases stable; stationary NRPE 3 sigma nominal "
+          f"{s['nrpe_3sigma_nominal']:.2f} %TP (reference {s['reference_nrpe_3sigma_nominal']:.2f}), worst "
+          f"{s['nrpe_3sigma_worst']:.2f} (reference {s['reference_nrpe_3sigma_worst']:.2f}); "
+          f"C_DO order {s['c_do_order']}", file=stdout)
+    folder = files["json"].parent
+    print(f"written to {folder}: {', '.join(sorted(p.name for p in files.values()))}", file=stdout)
+    if not (s["certified"] and s["stable_cases"] == s["cases"]):
+        print("DesignFailure: the add-on is not certified on every case (see summary.json)", file=stderr)
         return EXIT_DESIGN_FAILURE
     return EXIT_OK

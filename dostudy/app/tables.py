@@ -8,18 +8,32 @@ accessor checks the type and the range of one value and raises :class:`ConfigErr
 from __future__ import annotations
 
 import math
+import tomllib
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import InvalidParameterError
 
-__all__ = ["ConfigError", "Table"]
+__all__ = ["ConfigError", "Table", "read_toml"]
 
 _REQUIRED = object()
 
 
 class ConfigError(InvalidParameterError):
     """A design configuration that cannot be used; the message names the field and the file."""
+
+
+def read_toml(path) -> dict:
+    """The contents of a TOML configuration file; :class:`ConfigError` if missing or not valid TOML."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"configuration file not found: {str(p)!r}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"not valid TOML: {exc} ({p.name})") from None
 
 
 class Table:

@@ -36,9 +36,10 @@ import cvxpy as cp
 import numpy as np
 
 from ..errors import InvalidParameterError, OptimizationError, TimeBaseError
-from ..validation import check_int, check_positive
 from ..lti.realize import balanced_minimal
-from .youla import AddOnParametrization, _response
+from ..lti.sections import unit_circle_response
+from ..validation import check_int, check_positive
+from .youla import AddOnParametrization
 
 __all__ = [
     "FIRBasis",
@@ -398,7 +399,7 @@ def certify_addon(param: AddOnParametrization, Q, plant_responses, z: np.ndarray
     ``Q`` is evaluated from its realization; ``H_i`` and ``S_i`` from the parametrization.
     """
     Qs = control.ss(Q)
-    q = _response(*(np.asarray(m, dtype=float) for m in (Qs.A, Qs.B, Qs.C, Qs.D)), z)
+    q = unit_circle_response(*(np.asarray(m, dtype=float) for m in (Qs.A, Qs.B, Qs.C, Qs.D)), z)
     _, N = param.factor_responses(z)
     vals, peaks = [], []
     for G in plant_responses:

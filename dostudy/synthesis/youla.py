@@ -19,7 +19,7 @@ stable, ``Q = 0`` is the outer loop alone, and the nominal closed-loop maps are 
 
 (``w``: the output-side sum of every disturbance of the open loop).  These are all the
 controllers that stabilize ``G0`` (the Youla parametrization centred at ``K0``, in the
-observer form of Tay, Moore and Horowitz; see also Zhou, Doyle and Glover, ch. 12).  A
+observer form: Tay, Mareels and Moore 1997; Zhou, Doyle and Glover 1996, ch. 12).  A
 perturbed plant ``G`` closes one more loop: an input ``v`` added to ``u`` reaches the residual as
 ``H v`` with
 
@@ -44,6 +44,7 @@ import scipy.linalg as sla
 
 from ..errors import InvalidParameterError, ModelError, NotStabilizableError
 from ..lti.convert import as_ss, check_time_bases, finite_ss_matrices, is_discrete, time_base
+from ..lti.sections import unit_circle_response
 
 __all__ = ["AddOnParametrization", "kalman_observer_gain", "addon_parametrization", "frequency_points"]
 
@@ -53,16 +54,6 @@ def frequency_points(f_hz, dt: float) -> np.ndarray:
     f = np.atleast_1d(np.asarray(f_hz, dtype=float))
     w = 2.0 * np.pi * f
     return np.exp(1j * w * dt) if dt > 0 else 1j * w
-
-
-def _response(A, B, C, D, x) -> np.ndarray:
-    """``C (x I - A)^-1 B + D`` (SISO, output 0, input 0) at the complex points ``x``."""
-    x = np.atleast_1d(np.asarray(x, dtype=complex))
-    n = A.shape[0]
-    if n == 0:
-        return np.full(x.shape, complex(D[0, 0]))
-    sol = np.linalg.solve(x[:, None, None] * np.eye(n) - A, np.broadcast_to(B[:, 0], (x.size, n))[..., None])
-    return (C[0] @ sol)[..., 0] + D[0, 0]
 
 
 def _stable(A: np.ndarray, discrete: bool) -> bool:
@@ -161,18 +152,18 @@ class AddOnParametrization:
     def factor_responses(self, x) -> tuple[np.ndarray, np.ndarray]:
         """``M~(x)``, ``N~(x)`` at the complex points ``x`` (``z`` or ``s``)."""
         Ao, Bo, C, D, L = self._observer()
-        return _response(Ao, -L, C, np.eye(1), x), _response(Ao, Bo, C, D, x)
+        return unit_circle_response(Ao, -L, C, np.eye(1), x), unit_circle_response(Ao, Bo, C, D, x)
 
     def outer_response(self, x) -> np.ndarray:
         """``K0(x)``."""
-        return _response(*finite_ss_matrices(self.outer, "outer"), x)
+        return unit_circle_response(*finite_ss_matrices(self.outer, "outer"), x)
 
     def plant_response(self, x, plant=None) -> np.ndarray:
         """``G(x)`` of ``plant`` (default the nominal model; first input and output)."""
         A, B, C, D = finite_ss_matrices(
             self.plant if plant is None else as_ss(plant, "plant", allow_discrete=True), "plant"
         )
-        return _response(A, B[:, :1], C[:1], D[:1, :1], x)
+        return unit_circle_response(A, B[:, :1], C[:1], D[:1, :1], x)
 
     # -- closed-loop maps -------------------------------------------------------------------------
     def nominal_sensitivity(self, x, q) -> np.ndarray:
