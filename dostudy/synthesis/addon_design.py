@@ -329,6 +329,13 @@ def design_addon(
             break
         if prob.status not in ("optimal", "optimal_inaccurate") or x.value is None:
             history.append({"iteration": it, "status": prob.status})
+            # linearized around an iterate that broke the limits, the next program can be
+            # infeasible: linearize again around the best iterate kept so far, or Q = 0 (the
+            # cutting-plane sets keep what the bad iterate taught)
+            anchor = best[1] if best is not None else np.zeros(options.taps)
+            if not np.array_equal(coef, anchor):
+                coef = anchor.copy()
+                continue
             break
         coef = np.asarray(x.value, dtype=float)
         q = E @ coef
@@ -364,6 +371,9 @@ def design_addon(
         key = (cert > 1.0 - options.certificate_margin + MARGIN_TOLERANCE, score)
         if cert < 1.0 and within and (best is None or key < best[0]):
             best = (key, coef.copy(), rms, cert)
+        elif not (cert < 1.0 and within):
+            # a safeguarded iteration: the next program is linearized around a certified iterate
+            coef = best[1].copy() if best is not None else np.zeros(options.taps)
     if best is None:
         raise OptimizationError(f"no certified iterate: {history}")
     _, coef, rms, cert = best

@@ -10,13 +10,14 @@ from __future__ import annotations
 import json
 
 import control
+import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from scipy import signal
 
 from dostudy.app.addon import load_addon_config
 from dostudy.app.tables import ConfigError
 from dostudy.io.export import read_json
+from dostudy.lti.realize import minimal_realization
 from dostudy.studies.nss.disturbances import load_disturbance_parameters
 from dostudy.studies.nss.evaluation import stationary_nrpe_3sigma
 from dostudy.studies.nss.improved import realized_case_loops
@@ -49,9 +50,13 @@ def test_the_exported_filter_rebuilds_the_certified_loops(v1_run):
     s = json.loads((out / "summary.json").read_text())
     f = read_json(out / "c_do_nss_v1_improved.json")
     ts = f.meta["sample_time_s"]
-    num, den = signal.sos2tf(f.sos)
-    c_do = control.ss(control.tf(num, den, ts))
-    K = control.ss(control.parallel(control.ss(reference_pid(ts)), c_do))
+    # the cascade of sections, each realized on its own (one polynomial of this order would not be exact)
+    c_do = control.ss([], [], [], [[1.0]], ts)
+    for row in f.sos:
+        c_do = control.series(c_do, control.ss(control.tf(row[:3], row[3:], ts)))
+    # C_DO carries the PID's integrator: in parallel, one integrator is the controller implemented
+    K = minimal_realization(control.ss(control.parallel(control.ss(reference_pid(ts)), c_do)), 1e-8)
+    assert int(np.sum(np.abs(np.linalg.eigvals(np.asarray(K.A)) - 1.0) < 1e-6)) == 1
     loops = realized_case_loops(K, 1)
     assert all(c.stable for c in loops)
     params = load_disturbance_parameters()
