@@ -13,6 +13,7 @@ parts:
       - file: notebooks/06_complete_solutions
       - file: notebooks/07_sampled_servo
       - file: notebooks/08_nss_benchmark
+      - file: notebooks/09_improved_do
       - file: claims
   - caption: Appendix
     chapters:

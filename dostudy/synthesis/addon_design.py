@@ -29,6 +29,7 @@ the optimizer's coefficients.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import control
@@ -323,7 +324,11 @@ def design_addon(
         prob = cp.Problem(cp.Minimize(obj), cons)
         tol = options.solver_tolerance
         try:
-            prob.solve(solver=cp.CLARABEL, tol_gap_rel=tol, tol_feas=tol, tol_gap_abs=tol * 1e-6)
+            with warnings.catch_warnings():
+                # "solution may be inaccurate": the status says so in the history, and every kept
+                # iterate is re-evaluated from its coefficients (certificate, limit, objective)
+                warnings.simplefilter("ignore", UserWarning)
+                prob.solve(solver=cp.CLARABEL, tol_gap_rel=tol, tol_feas=tol, tol_gap_abs=tol * 1e-6)
         except cp.error.SolverError as exc:
             history.append({"iteration": it, "status": f"solver error: {exc}"})
             break
