@@ -47,7 +47,7 @@ from ...synthesis.youla import AddOnParametrization, addon_parametrization
 from .config import IMPROVED_DO_CONFIG, ImprovedDOConfig
 from .designs import NSSDesign, benchmark_plants, design_cases, reference_design
 from .disturbances import DisturbanceParameters, flutter_filters, load_disturbance_parameters
-from .loop import StateSpaceArrays
+from .loop import StateSpaceArrays, discrete_siso
 
 __all__ = [
     "DesignProblem",
@@ -85,10 +85,6 @@ class DesignProblem:
     weights: np.ndarray
 
 
-def _arrays(sys, dt: float) -> StateSpaceArrays:
-    return StateSpaceArrays(*(np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D)), dt)
-
-
 def output_spectrum(lifted: StateSpaceArrays, z: np.ndarray, params: DisturbanceParameters) -> np.ndarray:
     """``Phi`` of force + flutter + sensor noise at the output of one case's open loop [track^2].
 
@@ -101,7 +97,7 @@ def output_spectrum(lifted: StateSpaceArrays, z: np.ndarray, params: Disturbance
     sig_f = params.force_sigma_at_ts * math.sqrt(m)
     force = sum(np.abs(lifted.response(z, j)) ** 2 for j in range(1, m + 1)) * sig_f**2
     flutter = sum(
-        a**2 * np.abs(_arrays(f, ts).response(z)) ** 2
+        a**2 * np.abs(discrete_siso(f, ts, "flutter filter").response(z)) ** 2
         for a, f in zip(params.flutter_amplitude, flutter_filters(params, ts), strict=True)
     )
     return force + flutter + params.sensor_sigma**2
