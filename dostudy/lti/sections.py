@@ -35,16 +35,40 @@ __all__ = [
 INFINITE_ZERO = 1e8
 
 
+#: Points per batched solve of :func:`unit_circle_response` (a few MB of work space: the batch of
+#: ``n x n`` complex matrices then stays in cache; one 65536-point batch is 9 times slower).
+RESPONSE_CHUNK = 512
+
+
 def unit_circle_response(A, B, C, D, z: np.ndarray) -> np.ndarray:
-    """``C (z I - A)^-1 B + D`` of a SISO state-space model at the complex points ``z``."""
+    """``C (z I - A)^-1 B + D`` of a SISO state-space model at the complex points ``z``.
+
+    One dense LU solve of ``(z I - A) x = B`` per point, :data:`RESPONSE_CHUNK` points per batch.
+    The per-point solve is kept on purpose: its backward error is componentwise, so the exact zeros
+    of ``A`` stay exact; a Schur-form evaluation (``O(n^2)`` per point) perturbs them and, around
+    the double integrator of the benchmark's loops, is off by 1e-8 relative to the peak where this
+    is off by 1e-15 (measured against exact rational arithmetic).
+    """
     A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C, D))
     z = np.asarray(z, dtype=complex)
+    shape = z.shape
+    z = z.ravel()
     n = A.shape[0] if A.size else 0
     if n == 0:
-        return np.full(z.shape, D[0, 0], dtype=complex)
-    Mz = z[:, None, None] * np.eye(n)[None] - A[None]
-    X = np.linalg.solve(Mz, np.broadcast_to(B, (z.size, n, 1)))
-    return (C[None] @ X)[:, 0, 0] + D[0, 0]
+        return np.full(shape, D[0, 0], dtype=complex)
+    diag = np.arange(n)
+    chunk = min(RESPONSE_CHUNK, z.size)
+    work = np.empty((chunk, n, n), dtype=complex)
+    rhs = np.empty((chunk, n, 1), dtype=complex)
+    out = np.empty(z.size, dtype=complex)
+    for k in range(0, z.size, chunk):
+        zz = z[k : k + chunk]
+        M, r = work[: zz.size], rhs[: zz.size]
+        M[:] = -A
+        M[:, diag, diag] += zz[:, None]
+        r[:] = B[:, :1]
+        out[k : k + zz.size] = (C[:1] @ np.linalg.solve(M, r))[:, 0, 0]
+    return (out + D[0, 0]).reshape(shape)
 
 
 def pair_conjugates(r: np.ndarray) -> np.ndarray:

@@ -36,7 +36,8 @@ the plant input), is ``C_DO = K - K0``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+from dataclasses import dataclass, field
 
 import control
 import numpy as np
@@ -135,8 +136,31 @@ class AddOnParametrization:
     outer: control.StateSpace
     observer_gain: np.ndarray
     dt: float
+    #: ``(M~, N~, K0, G0)`` on the last few point sets (the design and the certificate evaluate
+    #: every case's maps on one grid: the nominal responses are computed once per grid, not per case)
+    _responses: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     # -- the factors ------------------------------------------------------------------------------
+    def _nominal_responses(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=complex)
+        key = (x.shape, hashlib.sha1(np.ascontiguousarray(x).tobytes()).digest())
+        hit = self._responses.get(key)
+        if hit is None:
+            Ao, Bo, C, D, L = self._observer()
+            A, B, Cp, Dp = finite_ss_matrices(self.plant, "plant")
+            hit = (
+                unit_circle_response(Ao, -L, C, np.eye(1), x),
+                unit_circle_response(Ao, Bo, C, D, x),
+                unit_circle_response(*finite_ss_matrices(self.outer, "outer"), x),
+                unit_circle_response(A, B[:, :1], Cp[:1], Dp[:1, :1], x),
+            )
+            for a in hit:
+                a.setflags(write=False)
+            while len(self._responses) >= 4:
+                self._responses.pop(next(iter(self._responses)))
+            self._responses[key] = hit
+        return hit
+
     def _observer(self):
         A, B, C, D = finite_ss_matrices(self.plant, "plant")
         L = self.observer_gain
@@ -151,18 +175,18 @@ class AddOnParametrization:
 
     def factor_responses(self, x) -> tuple[np.ndarray, np.ndarray]:
         """``M~(x)``, ``N~(x)`` at the complex points ``x`` (``z`` or ``s``)."""
-        Ao, Bo, C, D, L = self._observer()
-        return unit_circle_response(Ao, -L, C, np.eye(1), x), unit_circle_response(Ao, Bo, C, D, x)
+        M, N, _, _ = self._nominal_responses(x)
+        return M, N
 
     def outer_response(self, x) -> np.ndarray:
         """``K0(x)``."""
-        return unit_circle_response(*finite_ss_matrices(self.outer, "outer"), x)
+        return self._nominal_responses(x)[2]
 
     def plant_response(self, x, plant=None) -> np.ndarray:
         """``G(x)`` of ``plant`` (default the nominal model; first input and output)."""
-        A, B, C, D = finite_ss_matrices(
-            self.plant if plant is None else as_ss(plant, "plant", allow_discrete=True), "plant"
-        )
+        if plant is None:
+            return self._nominal_responses(x)[3]
+        A, B, C, D = finite_ss_matrices(as_ss(plant, "plant", allow_discrete=True), "plant")
         return unit_circle_response(A, B[:, :1], C[:1], D[:1, :1], x)
 
     # -- closed-loop maps -------------------------------------------------------------------------

@@ -218,9 +218,6 @@ def periodic_rro_response(case: CaseLoop, rro_revolution, *, first_sample: int =
         raise InvalidParameterError("rro_revolution must be a finite 1-D array of >= 2 samples [track]")
     ns = r.size
     z = np.exp(2j * math.pi * np.arange(ns) / ns)
-    cl = case.closed_loop
-    n = cl.A.shape[0]
-    x = np.linalg.solve(z[:, None, None] * np.eye(n) - cl.A, np.broadcast_to(cl.B[:, 0], (ns, n))[..., None])
-    S = (cl.C[0] @ x)[..., 0] + cl.D[0, 0]
+    S = case.closed_loop.response(z, 0)
     y = np.real(np.fft.ifft(S * np.fft.fft(r)))
     return np.roll(y, -(check_int("first_sample", first_sample) % ns))

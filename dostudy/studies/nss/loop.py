@@ -50,6 +50,7 @@ from scipy import signal
 from ...errors import IllPosedError, InvalidParameterError, ModelError, SimulationError, TimeBaseError
 from ...lti.convert import is_discrete
 from ...lti.sampling import zoh_with_delay
+from ...lti.sections import unit_circle_response
 from ...validation import check_positive
 
 __all__ = [
@@ -89,13 +90,8 @@ class StateSpaceArrays:
         One linear solve per point (the reference evaluation; see :class:`ModalResponse`).
         """
         z = np.atleast_1d(np.asarray(z, dtype=complex))
-        b = self.B[:, input_index]
-        d = self.D[0, input_index]
-        if self.n == 0:
-            return np.full(z.shape, d, dtype=complex)
-        x = np.linalg.solve(z[:, None, None] * np.eye(self.n) - self.A,
-                            np.broadcast_to(b, (z.size, self.n))[..., None])
-        return (self.C[0] @ x)[..., 0] + d
+        j = slice(input_index, input_index + 1)
+        return unit_circle_response(self.A, self.B[:, j], self.C[:1], self.D[:1, j], z)
 
 
 class ModalResponse:
