@@ -4,7 +4,7 @@ The file has three sections::
 
     [plant]   form = "nss", version = 1 or 2       the benchmark's plants (every case is designed for)
     [addon]   objective, taps, nominal_weight,     the choices of
-              certificate_margin, sensitivity_peak_db, q_reduction_rtol
+              certificate_margin, sensitivity_peak_db, q_reduction_rtol, basis_pole
                                                    :class:`~dostudy.studies.nss.config.ImprovedDOConfig`
     [output]  directory, name                      where the filter goes
 
@@ -46,6 +46,7 @@ ADDON_KEYS = (
     "certificate_margin",
     "sensitivity_peak_db",
     "q_reduction_rtol",
+    "basis_pole",
 )
 #: Relative response change allowed when ``K(Q) - K0`` is reduced to a minimal realization [-].
 EXPORT_MINIMAL_RTOL = 1e-8
@@ -90,6 +91,7 @@ def load_addon_config(path) -> AddOnConfig:
             certificate_margin=a.number("certificate_margin", d.certificate_margin, positive=True),
             sensitivity_peak_db=a.number("sensitivity_peak_db", d.sensitivity_peak_db, positive=True),
             q_reduction_rtol=a.number("q_reduction_rtol", d.q_reduction_rtol, positive=True),
+            basis_pole=a.number("basis_pole", d.basis_pole),
         )
     except ConfigError:  # a Table accessor's message already names the field
         raise

@@ -1,8 +1,9 @@
-"""Disturbance-aware, multi-model design of the add-on ``Q`` (discrete time, FIR basis, cone programs).
+"""Disturbance-aware, multi-model design of the add-on ``Q`` (discrete time, a fixed basis, cone programs).
 
 The parametrization of :mod:`.youla` makes every closed-loop map of the nominal loop affine in
-``Q``.  Here ``Q(z) = sum_k theta_k z^-k`` (``taps`` coefficients, stable for any ``theta``) and
-the design is a sequence of cone programs on a uniform grid of the unit circle:
+``Q``.  Here ``Q(z) = sum_k theta_k L_k(z)`` in a fixed stable basis (:class:`LaguerreBasis`: the
+FIR ``z^-k`` for pole 0, discrete Laguerre functions otherwise; ``taps`` coefficients, stable for
+any ``theta``) and the design is a sequence of cone programs on a uniform grid of the unit circle:
 
 * **objective** -- the PES variance of each design case, ``J_i = mean_theta Phi_i |S_i (1 + Q N~) /
   (1 - Q H_i)|^2`` (``Phi_i``: the spectrum of every disturbance at the output of case ``i``'s open
@@ -39,11 +40,12 @@ import numpy as np
 from ..errors import InvalidParameterError, OptimizationError, TimeBaseError
 from ..lti.realize import balanced_minimal
 from ..lti.sections import unit_circle_response
-from ..validation import check_int, check_positive
+from ..validation import check_finite, check_int, check_positive
 from .youla import AddOnParametrization
 
 __all__ = [
     "FIRBasis",
+    "LaguerreBasis",
     "DesignCase",
     "AddOnOptions",
     "AddOnDesign",
@@ -111,6 +113,71 @@ class FIRBasis:
         return control.ss(A, B, c[1:].reshape(1, n), [[c[0]]], self.dt)
 
 
+@dataclass(frozen=True)
+class LaguerreBasis:
+    """``Q(z) = theta_0 + sum_{1<=k<taps} theta_k L_k(z)``, discrete Laguerre functions with one real pole.
+
+    ``L_1(z) = sqrt(1 - a^2)/(z - a)`` and ``L_{k+1} = L_k (1 - a z)/(z - a)`` (orthonormal on the
+    unit circle, stable for ``|a| < 1``); ``a = 0`` is the FIR basis ``z^-k``.  With ``a`` near the
+    time scale of the optimal ``Q`` a few functions replace many taps (on the NSS benchmark 40
+    functions at ``a = 0.8`` do better than a 64-tap FIR,
+    :class:`~dostudy.studies.nss.config.ImprovedDOConfig`).
+
+    Attributes
+    ----------
+    taps : int
+        Number of functions, the constant included (``Q`` has ``taps - 1`` states).
+    dt : float
+        Sample time [s].
+    pole : float
+        ``a`` in ``(-1, 1)`` [-].
+    """
+
+    taps: int
+    dt: float
+    pole: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "taps", check_int("taps", self.taps))
+        if self.taps < 1:
+            raise InvalidParameterError(f"taps must be >= 1, got {self.taps}")
+        check_positive("dt", self.dt)
+        if not -1.0 < float(self.pole) < 1.0:
+            raise InvalidParameterError(f"pole must lie in (-1, 1) (a stable basis), got {self.pole!r}")
+
+    def matrix(self, theta_grid: np.ndarray) -> np.ndarray:
+        """``E[m, k] = L_k(e^{j theta_m})`` (``L_0 = 1``): ``Q(e^{j theta}) = E @ coefficients``."""
+        z = np.exp(1j * np.asarray(theta_grid, dtype=float))
+        a = float(self.pole)
+        E = np.empty((z.size, self.taps), dtype=complex)
+        E[:, 0] = 1.0
+        if self.taps > 1:
+            all_pass = (1.0 - a * z) / (z - a)
+            E[:, 1] = math.sqrt(1.0 - a * a) / (z - a)
+            for k in range(2, self.taps):
+                E[:, k] = E[:, k - 1] * all_pass
+        return E
+
+    def realize(self, coefficients) -> control.StateSpace:
+        """The Laguerre network, ``x_k = L_k u`` as states (``A`` lower triangular, ``a`` on the diagonal).
+
+        ``A[i, i] = a``, ``A[i, j] = (1 - a^2)(-a)^(i-j-1)`` below it, ``B[i] = sqrt(1 - a^2)(-a)^i``;
+        for ``a = 0`` the shift register of the FIR.
+        """
+        c = np.asarray(coefficients, dtype=float).ravel()
+        if c.size != self.taps or not np.all(np.isfinite(c)):
+            raise InvalidParameterError(f"coefficients must be {self.taps} finite numbers")
+        n = self.taps - 1
+        if n == 0:
+            return control.ss([], [], [], [[c[0]]], self.dt)
+        a = float(self.pole)
+        i, j = np.indices((n, n))
+        lag = np.where(i > j, i - j - 1, 0)
+        A = np.where(i > j, (1.0 - a * a) * (-a) ** lag, 0.0) + a * np.eye(n)
+        B = (math.sqrt(1.0 - a * a) * (-a) ** np.arange(n)).reshape(n, 1)
+        return control.ss(A, B, c[1:].reshape(1, n), [[c[0]]], self.dt)
+
+
 @dataclass(frozen=True, eq=False)
 class DesignCase:
     """One plant of the design set on the grid.
@@ -169,6 +236,9 @@ class AddOnOptions:
         Frozen-denominator iterations.
     solver_tolerance : float
         Clarabel's relative gap and feasibility tolerances.
+    basis_pole : float
+        Pole of the :class:`LaguerreBasis` of ``Q`` in ``(-1, 1)`` [-]; 0 (the default) is the FIR
+        of ``taps`` taps.
     """
 
     taps: int = 48
@@ -179,9 +249,12 @@ class AddOnOptions:
     sensitivity_peak_db: float | None = None
     iterations: int = 4
     solver_tolerance: float = 1e-8
+    basis_pole: float = 0.0
 
     def __post_init__(self) -> None:
         check_int("taps", self.taps)
+        if not -1.0 < check_finite("basis_pole", self.basis_pole) < 1.0:
+            raise InvalidParameterError(f"basis_pole must lie in (-1, 1), got {self.basis_pole!r}")
         if self.objective not in ("h2", "hinf"):
             raise InvalidParameterError(f"objective must be 'h2' or 'hinf', got {self.objective!r}")
         if not 0.0 <= self.nominal_weight <= 1.0:
@@ -208,7 +281,7 @@ class AddOnDesign:
     Attributes
     ----------
     Q : control.StateSpace
-        The FIR ``Q`` (stable by construction).
+        ``Q`` in its basis (FIR or Laguerre; stable by construction).
     coefficients : numpy.ndarray
     controller : control.StateSpace
         ``K(Q)`` (:meth:`~.youla.AddOnParametrization.controller`).
@@ -254,7 +327,7 @@ def design_addon(
     if not cases:
         raise InvalidParameterError("cases must hold at least the nominal model")
     z = np.exp(1j * theta)
-    basis = FIRBasis(options.taps, param.dt)
+    basis = LaguerreBasis(options.taps, param.dt, options.basis_pole)
     E = basis.matrix(theta)
     _, N = param.factor_responses(z)
     sw = np.sqrt(weights)

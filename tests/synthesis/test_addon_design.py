@@ -12,6 +12,7 @@ from dostudy.lti.variance import white_noise_variance
 from dostudy.synthesis.addon_design import (
     AddOnOptions,
     FIRBasis,
+    LaguerreBasis,
     certify_addon,
     design_addon,
     design_case,
@@ -93,6 +94,32 @@ def test_fir_basis_realization_matches_its_matrix():
     c = np.array([0.3, -1.0, 0.5, 0.2, -0.1])
     theta = np.linspace(0, np.pi, 50)
     assert_allclose(_resp(b.realize(c), np.exp(1j * theta)), b.matrix(theta) @ c, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("pole", [-0.4, 0.3, 0.8])
+def test_laguerre_basis_realization_matches_its_matrix_and_is_orthonormal(pole):
+    b = LaguerreBasis(7, DT, pole)
+    c = np.random.default_rng(7).normal(size=7)
+    theta = np.linspace(0.01, np.pi, 60)
+    assert_allclose(_resp(b.realize(c), np.exp(1j * theta)), b.matrix(theta) @ c, rtol=1e-12, atol=1e-12)
+    # orthonormal on the circle (the functions after the constant): the Gram matrix is the identity
+    # (real functions: the full circle's inner product is the real part of the half circle's)
+    th, w = unit_circle_grid(4096)
+    E = b.matrix(th)[:, 1:]
+    assert_allclose(((E.conj().T * w) @ E).real, np.eye(6), atol=1e-10)
+    assert np.all(np.abs(np.linalg.eigvals(b.realize(c).A)) < 1)
+
+
+def test_laguerre_pole_zero_is_the_fir():
+    theta = np.linspace(0.0, np.pi, 33)
+    assert_allclose(LaguerreBasis(6, DT, 0.0).matrix(theta), FIRBasis(6, DT).matrix(theta), atol=1e-14)
+    c = np.arange(1.0, 7.0)
+    lag, fir = LaguerreBasis(6, DT).realize(c), FIRBasis(6, DT).realize(c)
+    assert_allclose(lag.A, fir.A) and assert_allclose(lag.B, fir.B)
+    with pytest.raises(InvalidParameterError, match="pole"):
+        LaguerreBasis(6, DT, 1.0)
+    with pytest.raises(InvalidParameterError, match="basis_pole"):
+        AddOnOptions(basis_pole=-1.0)
 
 
 def test_the_design_lowers_every_case_and_its_numbers_are_those_of_the_rebuilt_loops(design, problem):

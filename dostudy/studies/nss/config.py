@@ -158,9 +158,16 @@ class ImprovedDOConfig:
     Attributes
     ----------
     taps : int
-        FIR length of ``Q`` at ``Ts`` [samples]: 64 (1.7 ms).  On v2 the nominal optimum within the
-        basis, without certificate, is 7.13 / 6.94 / 6.83 / 6.64 / 6.59 %TP for 24 / 48 / 96 / 192 /
-        384 taps; 64 keeps the design within a minute.
+        Number of basis functions of ``Q`` at ``Ts`` (the constant included; ``Q`` has ``taps - 1``
+        states): 40.
+    basis_pole : float
+        Pole of the Laguerre basis (:class:`~dostudy.synthesis.addon_design.LaguerreBasis`) [-]: 0.8
+        (a time constant of 4.5 samples, 0.17 ms).  Measured, design grid, v2 (v1) nominal / worst
+        NRPE 3 sigma [%TP]: a 64-tap FIR (pole 0) 7.06 / 7.65 (7.04 / 7.88) in 100-150 s (60 s);
+        32 functions at 0.75 7.11 / 7.66 (6.97 / 7.70); 40 at 0.8 6.99 / 7.45 (6.86 / 7.51) in about
+        35 s (12 s); 48 at 0.8 6.95 / 7.42 (6.83 / 7.50).  40 at 0.8 keeps the design within the
+        minute at a third of the FIR's order.  Without the certificate the nominal FIR optimum is
+        7.13 / 6.94 / 6.83 / 6.64 / 6.59 %TP for 24 / 48 / 96 / 192 / 384 taps (v2).
     nominal_weight : float
         Blend of the nominal (model 1, gain 1) and the worst-case rms in the objective [-]: 0.5.
     certificate_margin : float
@@ -180,16 +187,18 @@ class ImprovedDOConfig:
     check_points : int
         Grid of the independent certificate check: 65536.
     q_reduction_rtol : float
-        Balanced truncation of the FIR ``Q`` (:func:`~dostudy.synthesis.addon_design.reduced_q`): the
-        removed tail is at most this fraction of the largest Hankel value [-].  The FIR's
-        shift register has one defective eigenvalue at ``z = 0`` that the modal PES simulation cannot
-        use; the balanced ``Q_r`` has distinct poles, and its certificate is re-checked.
+        Balanced truncation of the designed ``Q`` (:func:`~dostudy.synthesis.addon_design.reduced_q`):
+        the removed tail is at most this fraction of the largest Hankel value [-].  The basis'
+        realization has one defective eigenvalue (the Laguerre pole, or ``z = 0`` for an FIR) that
+        the modal PES simulation cannot use; the balanced ``Q_r`` has distinct poles, and its
+        certificate is re-checked.
     reference_line_taps : int
         FIR length of the uncertified nominal optimum (the reference line): 768 (20 ms; 384 taps
         give the same NRPE to 0.02 %TP).
     """
 
-    taps: int = 64
+    taps: int = 40
+    basis_pole: float = 0.8
     nominal_weight: float = 0.5
     certificate_margin: float = 0.5
     certificate_stride: int = 8
@@ -211,6 +220,8 @@ class ImprovedDOConfig:
             raise InvalidParameterError(
                 f"certificate_margin must lie in (0, 1), got {self.certificate_margin!r}")
         check_positive("sensitivity_peak_db", self.sensitivity_peak_db)
+        if not -1.0 < check_finite("basis_pole", self.basis_pole) < 1.0:
+            raise InvalidParameterError(f"basis_pole must lie in (-1, 1), got {self.basis_pole!r}")
         if not 0.0 < check_finite("q_reduction_rtol", self.q_reduction_rtol) < 1.0:
             raise InvalidParameterError(f"q_reduction_rtol must lie in (0, 1), got {self.q_reduction_rtol!r}")
 

@@ -152,8 +152,8 @@ def improved_design(
     """The certified disturbance-aware DO of ``version`` (``objective`` ``"h2"`` or ``"hinf"``).
 
     Returns the :class:`~.designs.NSSDesign` (``slow_controller`` is ``K(Q_r)`` with the balanced
-    truncation ``Q_r`` of the FIR, ``C_DO`` the add-on alone) and the
-    :class:`~dostudy.synthesis.addon_design.AddOnDesign` of the FIR with its history.
+    truncation ``Q_r`` of the designed ``Q``, ``C_DO`` the add-on alone) and the
+    :class:`~dostudy.synthesis.addon_design.AddOnDesign` of ``Q`` in its basis with its history.
     """
     prob = problem if problem is not None else design_problem(version, config.grid_points)
     opts = AddOnOptions(
@@ -164,6 +164,7 @@ def improved_design(
         certificate_stride=config.certificate_stride,
         sensitivity_peak_db=config.sensitivity_peak_db,
         iterations=config.iterations,
+        basis_pole=config.basis_pole,
     )
     des = design_addon(prob.parametrization, prob.cases, prob.theta, prob.weights, opts)
     Q_r, bound = reduced_q(des.Q, config.q_reduction_rtol)
