@@ -20,6 +20,10 @@ Run before ``jupyter-book build`` (``make book-html``); it writes, under ``book/
     landing page's headline, computed by the study, not typed), after checking that every claim
     the headline sentences of ``book/intro.md`` rely on still has the status they state
     (:data:`HEADLINE_STATUS`).
+``thumbs/extensions.md``
+    One row per extension of :data:`EXTENSIONS` and benchmark version: the answer to "does this
+    DO improve the reference design?" with its stable cases, mean change and worst gain margin,
+    read from the answer table the extension's notebook writes (``data/results/*_answer.csv``).
 
 Every problem (a notebook, a heading or an image that is not there, an ambiguous heading, a
 claim whose status changed) raises :class:`dostudy.errors.BookError`: the build stops and says
@@ -344,10 +348,76 @@ def headline_html(claims: dict[str, dict[str, str]], ids=HEADLINE_ROWS) -> str:
     return "\n".join(lines) + "\n"
 
 
+# --- the extensions --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Extension:
+    """An extension of the paper on the landing page: its page and the answer table its notebook writes."""
+
+    title: str
+    page: str  # the HTML page, relative to the book's root
+    answer_csv: str  # under data/results/
+
+
+EXTENSIONS = (
+    Extension("The paper's DO on the NSS HDD benchmark", "notebooks/08_nss_benchmark.html", "nss_answer.csv"),
+    Extension(
+        "A certified, disturbance-aware add-on DO on the NSS benchmark",
+        "notebooks/09_improved_do.html",
+        "nss_improved_answer.csv",
+    ),
+)
+
+#: Rows of an answer table shown on the landing page: (question prefix, column title).
+EXTENSION_ROWS = (
+    ("does ", "improves the reference?"),
+    ("stable cases with ", "stable cases"),
+    ("mean change of NRPE", "mean change of NRPE 3σ / RPEpp"),
+    ("worst gain margin, ", "worst gain margin, reference → DO"),
+)
+
+
+def read_answer(csv_path: Path) -> dict[str, dict[str, str]]:
+    """An answer table (``question`` + one column per version) as ``{version column: {prefix: value}}``."""
+    if not csv_path.is_file():
+        raise BookError(f"{csv_path} does not exist: it is written by the study's notebooks (`make study`)")
+    with open(csv_path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows or "question" not in rows[0] or len(rows[0]) < 2:
+        raise BookError(f"{csv_path} is not an answer table (a 'question' column and one column per version)")
+    out: dict[str, dict[str, str]] = {c: {} for c in rows[0] if c != "question"}
+    for prefix, _ in EXTENSION_ROWS:
+        hits = [r for r in rows if r["question"].startswith(prefix)]
+        if len(hits) != 1:
+            raise BookError(f"{csv_path}: {len(hits)} questions start with {prefix!r} (expected one)")
+        for col in out:
+            out[col][prefix] = hits[0][col]
+    return out
+
+
+def extensions_html(results: Path, extensions=EXTENSIONS) -> str:
+    """The raw-HTML table of the extensions' answers (one row per extension and version)."""
+    head = "<tr><th>extension</th><th>version</th>" + "".join(
+        f"<th>{html.escape(t)}</th>" for _, t in EXTENSION_ROWS
+    ) + "</tr>"
+    lines = ['<table class="dostudy-headline dostudy-extensions">', f"<thead>{head}</thead>", "<tbody>"]
+    for ext in extensions:
+        answer = read_answer(results / ext.answer_csv)
+        for col, values in answer.items():
+            title = f'<a href="{html.escape(ext.page)}">{html.escape(ext.title)}</a>'
+            cells = "".join(f"<td>{html.escape(values[p])}</td>" for p, _ in EXTENSION_ROWS)
+            lines.append(f"<tr><td>{title}</td><td>{html.escape(col)}</td>{cells}</tr>")
+    lines += ["</tbody>", "</table>"]
+    return "\n".join(lines) + "\n"
+
+
 # --- all of it -------------------------------------------------------------------------------
 
 
-def build_landing_assets(root: Path = REPO_ROOT, items: tuple[PaperItem, ...] = PAPER_ITEMS) -> list[Path]:
+def build_landing_assets(
+    root: Path = REPO_ROOT, items: tuple[PaperItem, ...] = PAPER_ITEMS, extensions=EXTENSIONS
+) -> list[Path]:
     """Write every asset of the module docstring for the repository at ``root``; the paths written to."""
     static = root / "book" / "_static"
     thumbs = static / "thumbs"
@@ -371,7 +441,9 @@ def build_landing_assets(root: Path = REPO_ROOT, items: tuple[PaperItem, ...] = 
     check_headline(claims)
     hl = thumbs / "headline.md"
     _write_if_changed(hl, headline_html(claims).encode())
-    return [*written, fm, hl]
+    ex = thumbs / "extensions.md"
+    _write_if_changed(ex, extensions_html(root / "data" / "results", extensions).encode())
+    return [*written, fm, hl, ex]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -190,6 +190,42 @@ def test_headline_check_and_rows(tmp_path):
     assert "\n\n" not in table  # one raw-HTML block for MyST
 
 
+def _answer_file(path: Path, *, drop: str | None = None) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows = [
+        ("does the demo DO improve the reference design?", "yes", "no"),
+        ("stable cases with the demo DO", "54/54", "22/30"),
+        ("cases with a lower NRPE 3σ / RPEpp", "50 / 40 of 54", "1 / 2 of 30"),
+        ("mean change of NRPE 3σ / RPEpp (stable cases)", "-12.9 % / -15.8 %", "+3.1 % / +3.4 %"),
+        ("worst gain margin, reference → demo DO", "2.11 → 3.50 dB", "0.35 → 0.14 dB"),
+    ]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["question", "v2 (1000 revolutions)", "v1 (200 revolutions)"])
+        w.writerows(r for r in rows if drop is None or not r[0].startswith(drop))
+    return path
+
+
+def test_extensions_table_reads_the_answer_tables(tmp_path):
+    _answer_file(tmp_path / "a_answer.csv")
+    exts = (T.Extension("A <demo>", "notebooks/09_x.html", "a_answer.csv"),)
+    table = T.extensions_html(tmp_path, exts)
+    assert table.count("<tr>") == 1 + 2 and "\n\n" not in table
+    assert '<a href="notebooks/09_x.html">A &lt;demo&gt;</a>' in table
+    assert "<td>v2 (1000 revolutions)</td><td>yes</td><td>54/54</td><td>-12.9 % / -15.8 %</td>" in table
+    assert "<td>0.35 → 0.14 dB</td>" in table
+    _answer_file(tmp_path / "b_answer.csv", drop="worst gain margin")
+    with pytest.raises(BookError, match="0 questions start with 'worst gain margin, '"):
+        T.extensions_html(tmp_path, (T.Extension("B", "b.html", "b_answer.csv"),))
+    with pytest.raises(BookError, match="does not exist"):
+        T.extensions_html(tmp_path, (T.Extension("C", "c.html", "missing_answer.csv"),))
+
+
+def test_the_real_extensions_table_builds():
+    table = T.extensions_html(ROOT / "data" / "results")
+    assert table.count("<tr>") == 1 + 2 * len(T.EXTENSIONS)
+
+
 def test_the_real_headline_holds():
     T.check_headline(T.read_claims(CLAIMS))
 
@@ -200,6 +236,7 @@ def test_intro_cites_exactly_the_checked_claims():
     assert set(re.findall(r"\b[CK]\d+\b", para)) == set(T.HEADLINE_STATUS)
     assert "```{include} _static/thumbs/headline.md" in intro
     assert "```{include} _static/thumbs/figure_map.md" in intro
+    assert "```{include} _static/thumbs/extensions.md" in intro
     assert "```{claims-summary} ../data/results/claims.csv" in intro
 
 
@@ -213,12 +250,15 @@ def test_build_writes_every_asset_once(tmp_path, nb_dir):
         T.PaperItem("fig09", "Figure 9", "time", "05_demo", "Sub (Figure 9)"),
         T.PaperItem("tab02", "Table 2", "w", "05_demo", "(Table 2)", image=None),
     )
-    paths = T.build_landing_assets(root, items)
+    _answer_file(root / "data" / "results" / "demo_answer.csv")
+    exts = (T.Extension("Demo", "notebooks/05_demo.html", "demo_answer.csv"),)
+    paths = T.build_landing_assets(root, items, exts)
     static = root / "book" / "_static"
     assert {p.relative_to(static).as_posix() for p in paths} >= {
         "figures/block_diagram_figure1.svg", "figures/block_diagram_figure2.svg",
         "figures/block_diagram_parallel.svg", "figures/block_diagram_conventional.svg",
         "thumbs/fig08.png", "thumbs/fig09.png", "thumbs/figure_map.md", "thumbs/headline.md",
+        "thumbs/extensions.md",
     }
     fmap = (static / "thumbs" / "figure_map.md").read_text()
     assert "\n\n" not in fmap
@@ -233,7 +273,7 @@ def test_build_writes_every_asset_once(tmp_path, nb_dir):
     # a second run changes nothing (files are rewritten only when their bytes change)
     stamps = {p: p.stat().st_mtime_ns for p in paths}
     assert T.diagram_svg("figure2") == (static / "figures" / "block_diagram_figure2.svg").read_bytes()
-    T.build_landing_assets(root, items)
+    T.build_landing_assets(root, items, exts)
     assert {p: p.stat().st_mtime_ns for p in paths} == stamps
 
 

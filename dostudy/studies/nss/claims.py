@@ -34,7 +34,11 @@ DESIGN_LABELS = {
     "proposed_pf": "proposed DO (P_f)",
     "robust": "robust DO",
     "proposed_realized": "proposed DO, realized plant",
+    "certified_do": "certified add-on DO (H2, notebook 09)",
 }
+
+#: How the answer table names the design it is about (``"the proposed DO"``).
+ANSWER_SUBJECTS = {"proposed": "the proposed DO", "certified_do": "the certified add-on DO"}
 
 BENCHMARK_COLUMNS = (
     "version",
@@ -106,18 +110,21 @@ def benchmark_table(*comparisons) -> pd.DataFrame:
 
 def _answer_column(c) -> dict:
     a = c.answer
-    n = int(c.summary.loc["proposed", "n_cases"])
+    design = getattr(c, "answer_design", "proposed")
+    who = ANSWER_SUBJECTS.get(design, design)
+    short = "proposed" if design == "proposed" else who.removeprefix("the ")
+    n = int(c.summary.loc[design, "n_cases"])
     (gr, gp), (pr, pp), (sr, sp) = a["gm_min_db"], a["pm_min_deg"], a["s_peak_max_db"]
     return {
-        "does the proposed DO improve the reference design?": "yes" if a["improves_reference"] else "no",
-        "stable cases with the proposed DO": a["stable_cases"],
+        f"does {who} improve the reference design?": "yes" if a["improves_reference"] else "no",
+        f"stable cases with {who}": a["stable_cases"],
         "cases with a lower NRPE 3σ / RPEpp":
             f"{a['nrpe_improved_cases']} / {a['rpe_pp_improved_cases']} of {n}",
         "mean change of NRPE 3σ / RPEpp (stable cases)":
             f"{_fmt(a['nrpe_mean_change_pct'], '+.1f')} % / {_fmt(a['rpe_pp_mean_change_pct'], '+.1f')} %",
-        "worst gain margin, reference → proposed": f"{_fmt(gr, '.2f')} → {_fmt(gp, '.2f')} dB",
-        "worst phase margin, reference → proposed": f"{_fmt(pr, '.1f')} → {_fmt(pp, '.1f')} deg",
-        "largest sensitivity peak, reference → proposed": f"{_fmt(sr, '.1f')} → {_fmt(sp, '.1f')} dB",
+        f"worst gain margin, reference → {short}": f"{_fmt(gr, '.2f')} → {_fmt(gp, '.2f')} dB",
+        f"worst phase margin, reference → {short}": f"{_fmt(pr, '.1f')} → {_fmt(pp, '.1f')} deg",
+        f"largest sensitivity peak, reference → {short}": f"{_fmt(sr, '.1f')} → {_fmt(sp, '.1f')} dB",
         "disturbances it rejects (mean 1σ contribution down)":
             ", ".join(_CHANNELS[ch] for ch in a["rejects"]) or "none",
         "disturbances it amplifies (mean 1σ contribution up)":
@@ -131,6 +138,10 @@ def answer_table(*comparisons) -> pd.DataFrame:
     The columns are named ``"v2 (1000 revolutions)"`` (version and simulated revolutions).
     """
     _check(comparisons)
+    designs = {getattr(c, "answer_design", "proposed") for c in comparisons}
+    if len(designs) > 1:
+        raise InvalidParameterError(
+            f"the comparisons answer for different designs {sorted(designs)}: give one table per design")
     cols = {f"v{c.version} ({int(c.revolutions)} revolutions)": _answer_column(c) for c in comparisons}
     questions = list(next(iter(cols.values())))
     out = pd.DataFrame({"question": questions, **{k: [v[q] for q in questions] for k, v in cols.items()}})
@@ -142,23 +153,31 @@ def verdict(comparison) -> str:
     _check((comparison,))
     a = _answer_column(comparison)
     q = list(a)
-    return (f"v{comparison.version}: does the paper's DO improve the reference design? {a[q[0]]}. "
+    who = ANSWER_SUBJECTS.get(getattr(comparison, "answer_design", "proposed"), "the DO")
+    who = "the paper's DO" if who == "the proposed DO" else who
+    return (f"v{comparison.version}: does {who} improve the reference design? {a[q[0]]}. "
             f"Stable on {a[q[1]]} cases; lower NRPE 3σ / RPEpp on {a[q[2]]} cases; mean change "
             f"{a[q[3]]}; worst gain margin {a[q[4]]}, worst phase margin {a[q[5]]}, largest "
             f"sensitivity peak {a[q[6]]}; it rejects {a[q[7]]} and amplifies {a[q[8]]}.")
 
 
-def write_benchmark_results(directory, *comparisons) -> dict[str, Path]:
-    """Write ``nss_benchmark.csv`` (:func:`benchmark_table`) and ``nss_answer.csv`` (:func:`answer_table`).
+def write_benchmark_results(directory, *comparisons, stem: str = "nss") -> dict[str, Path]:
+    """Write ``{stem}_benchmark.csv`` (:func:`benchmark_table`) and ``{stem}_answer.csv``.
+
+    Notebook 08 writes ``nss_*`` (the paper's DO), notebook 09 ``nss_improved_*`` (the certified
+    add-on DO).
 
     Returns
     -------
     dict
         ``{"benchmark": path, "answer": path}``.
     """
+    if not stem or not stem.replace("_", "").isalnum():
+        raise InvalidParameterError(
+            f"stem must be a plain file-name stem (letters, digits, '_'), got {stem!r}")
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
-    out = {"benchmark": d / "nss_benchmark.csv", "answer": d / "nss_answer.csv"}
+    out = {"benchmark": d / f"{stem}_benchmark.csv", "answer": d / f"{stem}_answer.csv"}
     benchmark_table(*comparisons).to_csv(out["benchmark"], index=False)
     answer_table(*comparisons).to_csv(out["answer"], index=False)
     return out

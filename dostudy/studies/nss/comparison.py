@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ...errors import InvalidParameterError
 from .config import NSS_DO_CONFIG, NSSDOConfig
 from .designs import (
     NSSDesign,
@@ -100,8 +101,10 @@ class DesignComparison:
     breakdown : pandas.DataFrame
         :func:`disturbance_breakdown`.
     answer : dict
-        Does the paper's DO improve the reference?  Computed from ``summary``.
+        Does :attr:`answer_design` improve the reference?  Computed from ``summary``.
     version, revolutions : int
+    answer_design : str
+        The design the answer is about (``"proposed"``: the paper's DO).
     """
 
     table: pd.DataFrame
@@ -110,22 +113,35 @@ class DesignComparison:
     answer: dict
     version: int
     revolutions: int
+    answer_design: str = "proposed"
 
 
 def design_comparison(version: int = 2, *, revolutions: int = 1000, designs: dict | None = None,
-                      config: NSSDOConfig = NSS_DO_CONFIG) -> DesignComparison:
+                      config: NSSDOConfig = NSS_DO_CONFIG,
+                      answer_design: str = "proposed") -> DesignComparison:
     """Every design on every case of ``version`` as the benchmark reports it (``evperf.m``).
 
     One disturbance realization (default seeds, ``revolutions`` revolutions) is shared by every
     design; margins on the unit circle (:func:`~.margins.discrete_margins`); the breakdown per
-    disturbance is exact (stationary variances, periodic RRO response).
+    disturbance is exact (stationary variances, periodic RRO response).  ``answer_design`` names
+    the design whose answer ("does it improve the reference?") the result carries.
 
     Returns
     -------
     DesignComparison
+
+    Raises
+    ------
+    InvalidParameterError
+        ``designs`` holds no ``"reference"`` or no ``answer_design``.
     """
     pl = benchmark_plants(version)
     ds = designs if designs is not None else design_set(version, config)
+    missing = [n for n in ("reference", answer_design) if not isinstance(ds.get(n), NSSDesign)]
+    if missing:
+        raise InvalidParameterError(
+            f"designs must hold an NSSDesign named {missing[0]!r} (the answer compares "
+            f"{answer_design!r} with 'reference'); it holds {sorted(ds)}")
     dist = generate_disturbances(timing=pl.params, revolutions=revolutions)
     parts = []
     for name, d in ds.items():
@@ -138,8 +154,8 @@ def design_comparison(version: int = 2, *, revolutions: int = 1000, designs: dic
     table = pd.concat(parts, ignore_index=True)
     breakdown = disturbance_breakdown(version, ds)
     summary = _comparison_summary(table, breakdown)
-    return DesignComparison(table, summary, breakdown, _answer(summary), version,
-                            dist.n_samples // pl.params.sectors)
+    return DesignComparison(table, summary, breakdown, _answer(summary, answer_design), version,
+                            dist.n_samples // pl.params.sectors, answer_design)
 
 
 def _comparison_summary(table: pd.DataFrame, breakdown: pd.DataFrame) -> pd.DataFrame:
@@ -171,9 +187,9 @@ def _comparison_summary(table: pd.DataFrame, breakdown: pd.DataFrame) -> pd.Data
     return out
 
 
-def _answer(summary: pd.DataFrame) -> dict:
-    """Plain answer for the proposed DO against the reference, from ``summary``."""
-    p, r = summary.loc["proposed"], summary.loc["reference"]
+def _answer(summary: pd.DataFrame, design: str = "proposed") -> dict:
+    """Plain answer for ``design`` against the reference, from ``summary``."""
+    p, r = summary.loc[design], summary.loc["reference"]
     amplified = [ch for ch in ("force", "sensor_noise", "flutter", "rro") if p[f"sigma_{ch}_change_pct"] > 0]
     rejected = [ch for ch in ("force", "sensor_noise", "flutter", "rro") if p[f"sigma_{ch}_change_pct"] < 0]
     return {

@@ -79,3 +79,32 @@ def test_rejects_a_comparison_without_reference():
         claims.benchmark_table(bad)
     with pytest.raises(InvalidParameterError):
         claims.answer_table()
+
+
+def _certified_comparison(version=2, revolutions=1000):
+    c = _comparison(version, revolutions)
+    c.summary = c.summary.rename(index={"proposed": "certified_do"})
+    c.answer = dict(c.answer, improves_reference=True, gm_min_db=(2.11, 3.5))
+    c.answer_design = "certified_do"
+    return c
+
+
+def test_answer_table_names_the_design_it_answers_for():
+    a = claims.answer_table(_certified_comparison(), _certified_comparison(1, 200)).set_index("question")
+    question = "does the certified add-on DO improve the reference design?"
+    assert a.index[0] == question and a.loc[question, "v2 (1000 revolutions)"] == "yes"
+    gm = a.loc["worst gain margin, reference → certified add-on DO", "v1 (200 revolutions)"]
+    assert gm == "2.11 → 3.50 dB"
+    assert claims.verdict(_certified_comparison()).startswith("v2: does the certified add-on DO improve")
+    t = claims.benchmark_table(_certified_comparison())
+    assert t.iloc[1]["design"] == claims.DESIGN_LABELS["certified_do"]
+    # two designs' answers do not share one table's questions
+    with pytest.raises(InvalidParameterError, match="one table per design"):
+        claims.answer_table(_comparison(), _certified_comparison())
+
+
+def test_write_benchmark_results_under_a_stem(tmp_path):
+    out = claims.write_benchmark_results(tmp_path, _certified_comparison(), stem="nss_improved")
+    assert sorted(p.name for p in out.values()) == ["nss_improved_answer.csv", "nss_improved_benchmark.csv"]
+    with pytest.raises(InvalidParameterError, match="stem"):
+        claims.write_benchmark_results(tmp_path, _certified_comparison(), stem="../x")

@@ -200,6 +200,18 @@ def test_design_comparison_counts_match_the_table(set_v2):
     assert_allclose(r.summary.loc["proposed", "nrpe_mean"], prop.nrpe_3sigma.mean())
     channels = {"force", "sensor_noise", "flutter", "rro"}
     assert set(r.answer["rejects"]) | set(r.answer["amplifies"]) <= channels
+    assert r.answer_design == "proposed"
+
+
+def test_design_comparison_answers_for_the_named_design(set_v2):
+    ds = {"reference": set_v2["reference"], "mine": set_v2["proposed"]}
+    r = design_comparison(2, revolutions=5, designs=ds, answer_design="mine")
+    assert r.answer_design == "mine"
+    assert r.answer["nrpe_improved_cases"] == r.summary.loc["mine", "n_nrpe_improved"]
+    with pytest.raises(InvalidParameterError, match="'proposed'"):
+        design_comparison(2, revolutions=5, designs=ds)
+    with pytest.raises(InvalidParameterError, match="'reference'"):
+        design_comparison(2, revolutions=5, designs={"mine": set_v2["proposed"]}, answer_design="mine")
 
 
 def test_config_and_version_errors_name_the_field():
