@@ -28,14 +28,13 @@ import os
 import platform
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "data" / "benchmarks"
 sys.path.insert(0, str(ROOT / "tools"))
 
-from run_study import notebooks_in_toc  # noqa: E402
+from run_study import StudyError, execute, notebooks_in_toc, select_notebooks  # noqa: E402
 
 #: Target of issue 22 for one notebook on the 2-core reference machine [s].
 NOTEBOOK_TARGET_S = 120.0
@@ -80,20 +79,10 @@ def _cell_seconds(cell) -> float | None:
 
 def time_notebook(path: Path, timeout: int) -> tuple[float, list[tuple[int, float]]]:
     """Execute ``path`` (outputs discarded); return (wall seconds, [(code cell index, seconds)])."""
-    import nbclient
     import nbformat
 
     nb = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(
-        nb,
-        timeout=timeout,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(path.parent)}},
-        record_timing=True,
-    )
-    t0 = time.perf_counter()
-    client.execute()
-    wall = time.perf_counter() - t0
+    wall = execute(nb, path, timeout, record_timing=True)
     cells = []
     for index, cell in enumerate(nb.cells):
         if cell.cell_type == "code":
@@ -126,14 +115,11 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MPLBACKEND", "Agg")
-    notebooks = notebooks_in_toc()
-    if args.only:
-        wanted = {Path(n).stem for n in args.only}
-        unknown = wanted - {nb.stem for nb in notebooks}
-        if unknown:
-            print(f"error: not in book/_toc.yml: {sorted(unknown)}", file=sys.stderr)
-            return 2
-        notebooks = [nb for nb in notebooks if nb.stem in wanted]
+    try:
+        notebooks = select_notebooks(args.only)
+    except StudyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     load_before = os.getloadavg()
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     revision = _revision()

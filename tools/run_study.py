@@ -76,6 +76,24 @@ def notebooks_in_toc(toc_path: Path = BOOK / "_toc.yml") -> list[Path]:
     return out
 
 
+def select_notebooks(only=None) -> list[Path]:
+    """The notebooks of the toc, or those of them named in ``only`` (file names or stems).
+
+    Raises
+    ------
+    StudyError
+        A name of ``only`` is not in the toc.
+    """
+    notebooks = notebooks_in_toc()
+    if not only:
+        return notebooks
+    wanted = {Path(n).stem for n in only}
+    unknown = wanted - {nb.stem for nb in notebooks}
+    if unknown:
+        raise StudyError(f"not in book/_toc.yml: {sorted(unknown)}")
+    return [nb for nb in notebooks if nb.stem in wanted]
+
+
 def declared_recordings(nb) -> list[str]:
     """Recording names a notebook declares with ``{rerun-viewer} NAME.rrd`` in markdown cells."""
     names: list[str] = []
@@ -83,6 +101,36 @@ def declared_recordings(nb) -> list[str]:
         if cell.cell_type == "markdown":
             names += [m.group(2) for m in VIEWER_DIRECTIVE.finditer(cell.source)]
     return names
+
+
+def execute(nb, path: Path, timeout: int, *, record_timing: bool = False) -> float:
+    """Execute the notebook ``nb`` (read from ``path``) in its folder, in memory; return the seconds.
+
+    With ``record_timing`` each code cell's metadata gets nbclient's execution timestamps.
+
+    Raises
+    ------
+    StudyError
+        If a cell raises or runs longer than ``timeout`` seconds.
+    """
+    import nbclient
+    from nbclient.exceptions import CellExecutionError
+
+    client = nbclient.NotebookClient(
+        nb,
+        timeout=timeout,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(path.parent)}},
+        record_timing=record_timing,
+    )
+    t0 = time.perf_counter()
+    try:
+        client.execute()
+    except CellExecutionError as exc:
+        raise StudyError(f"{path.name} failed:\n{exc}") from exc
+    except TimeoutError as exc:
+        raise StudyError(f"{path.name}: a cell ran longer than {timeout} s ({exc})") from exc
+    return time.perf_counter() - t0
 
 
 def run_notebook(path: Path, timeout: int, recordings_dir: Path = RECORDINGS) -> tuple[float, list[str]]:
@@ -93,28 +141,12 @@ def run_notebook(path: Path, timeout: int, recordings_dir: Path = RECORDINGS) ->
     StudyError
         If a cell raises, or a declared recording was not (re)written by this run.
     """
-    import nbclient
     import nbformat
-    from nbclient.exceptions import CellExecutionError
 
     nb = nbformat.read(path, as_version=4)
     names = declared_recordings(nb)
     start = time.time()
-    client = nbclient.NotebookClient(
-        nb,
-        timeout=timeout,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(path.parent)}},
-        record_timing=False,
-    )
-    t0 = time.perf_counter()
-    try:
-        client.execute()
-    except CellExecutionError as exc:
-        raise StudyError(f"{path.name} failed:\n{exc}") from exc
-    except TimeoutError as exc:
-        raise StudyError(f"{path.name}: a cell ran longer than {timeout} s ({exc})") from exc
-    elapsed = time.perf_counter() - t0
+    elapsed = execute(nb, path, timeout)
     stale = [
         n
         for n in names
@@ -138,17 +170,10 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     try:
-        notebooks = notebooks_in_toc()
+        notebooks = select_notebooks(args.only)
     except StudyError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if args.only:
-        wanted = {Path(n).stem for n in args.only}
-        unknown = wanted - {nb.stem for nb in notebooks}
-        if unknown:
-            print(f"error: not in book/_toc.yml: {sorted(unknown)}", file=sys.stderr)
-            return 2
-        notebooks = [nb for nb in notebooks if nb.stem in wanted]
     if args.list:
         for nb in notebooks:
             print(nb.relative_to(ROOT))

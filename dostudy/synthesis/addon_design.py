@@ -83,37 +83,6 @@ def unit_circle_grid(points: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
-class FIRBasis:
-    """``Q(z) = sum_{k<taps} theta_k z^-k`` at sample time ``dt`` [s] (always stable)."""
-
-    taps: int
-    dt: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "taps", check_int("taps", self.taps))
-        if self.taps < 1:
-            raise InvalidParameterError(f"taps must be >= 1, got {self.taps}")
-        check_positive("dt", self.dt)
-
-    def matrix(self, theta_grid: np.ndarray) -> np.ndarray:
-        """``E[m, k] = e^{-j k theta_m}``: ``Q(e^{j theta}) = E @ coefficients``."""
-        return np.exp(-1j * np.outer(np.asarray(theta_grid, dtype=float), np.arange(self.taps)))
-
-    def realize(self, coefficients) -> control.StateSpace:
-        """The shift-register realization (``taps - 1`` states, feed-through ``theta_0``)."""
-        c = np.asarray(coefficients, dtype=float).ravel()
-        if c.size != self.taps or not np.all(np.isfinite(c)):
-            raise InvalidParameterError(f"coefficients must be {self.taps} finite numbers")
-        n = self.taps - 1
-        if n == 0:
-            return control.ss([], [], [], [[c[0]]], self.dt)
-        A = np.eye(n, k=-1)
-        B = np.zeros((n, 1))
-        B[0, 0] = 1.0
-        return control.ss(A, B, c[1:].reshape(1, n), [[c[0]]], self.dt)
-
-
-@dataclass(frozen=True)
 class LaguerreBasis:
     """``Q(z) = theta_0 + sum_{1<=k<taps} theta_k L_k(z)``, discrete Laguerre functions with one real pole.
 
@@ -176,6 +145,25 @@ class LaguerreBasis:
         A = np.where(i > j, (1.0 - a * a) * (-a) ** lag, 0.0) + a * np.eye(n)
         B = (math.sqrt(1.0 - a * a) * (-a) ** np.arange(n)).reshape(n, 1)
         return control.ss(A, B, c[1:].reshape(1, n), [[c[0]]], self.dt)
+
+
+@dataclass(frozen=True)
+class FIRBasis(LaguerreBasis):
+    """``Q(z) = sum_{k<taps} theta_k z^-k`` at sample time ``dt`` [s]: the Laguerre basis at pole 0.
+
+    Its realization is the shift register (``taps - 1`` states, feed-through ``theta_0``).
+    """
+
+    pole: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.pole != 0.0:
+            raise InvalidParameterError(f"an FIR basis has its pole at 0, got {self.pole!r}")
+
+    def matrix(self, theta_grid: np.ndarray) -> np.ndarray:
+        """``E[m, k] = e^{-j k theta_m}``: ``Q(e^{j theta}) = E @ coefficients``."""
+        return np.exp(-1j * np.outer(np.asarray(theta_grid, dtype=float), np.arange(self.taps)))
 
 
 @dataclass(frozen=True, eq=False)
