@@ -14,6 +14,7 @@ parts:
       - file: notebooks/07_sampled_servo
       - file: notebooks/08_nss_benchmark
       - file: notebooks/09_improved_do
+      - file: notebooks/10_hdd_fronts
       - file: claims
   - caption: Appendix
     chapters:

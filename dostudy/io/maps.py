@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InvalidParameterError, OptionalDependencyError
-from .style import DESIGN_COLOURS, design_of
+from .style import DESIGN_COLOURS, VARIANT_SHADES, design_of, shade
 
 try:
     from matplotlib import colors as mcolors
@@ -37,6 +37,8 @@ __all__ = [
     "robustness_map_figure",
     "tradeoff_figure",
     "compensator_stability_figure",
+    "FRONT_AXES",
+    "front_figure",
 ]
 
 
@@ -381,6 +383,93 @@ def compensator_stability_figure(landscapes: dict, *, title: str | None = None) 
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel(r"compensator $\zeta$ [-]")
     axes[0].legend(loc="upper left", fontsize="small", frameon=True)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+#: Panel columns of :func:`front_figure`: robustness axis -> (x label, PES column suffix).
+FRONT_AXES = {
+    "nominal": (r"nominal $r_1$ of the total loop [-]", "nominal"),
+    "worst": (r"worst-case $r_1$ over the plant map [-]", "worst"),
+}
+
+
+def front_figure(designs: pd.DataFrame, *, targets: dict | None = None, title: str | None = None,
+                 pes_range_pct: tuple[float, float] = (-20.0, 80.0)) -> Figure:
+    """PES reduction against robustness for every design family: the Pareto fronts of the HDD study.
+
+    Parameters
+    ----------
+    designs : pandas.DataFrame
+        :attr:`dostudy.studies.hdd.fronts.Fronts.designs` (columns ``kind``, ``group``,
+        ``parameter_hz``, ``stable``, ``nominal_r1``, ``worst_r1`` and
+        ``{nominal,worst}_pes{,_noise}_pct`` [%]).
+    targets : dict, optional
+        ``{"nominal": r1, "worst": r1}``: operating points drawn as vertical dashed lines.
+    title : str, optional
+    pes_range_pct : (float, float)
+        The y range drawn [%] (a re-tuned outer loop of low crossover loses hundreds of per cent).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        2 x 2 panels: columns nominal / worst-case ``r1``, rows the PES reduction without and
+        with sensor noise.  Curves: the re-tuned outer loop (grey), each conventional family and
+        order (blues, swept over the bandwidth); the proposed DOs as markers; in the worst-case
+        column only designs stable on every grid point.
+    """
+    _require_mpl()
+    need = ("kind", "group", "parameter_hz", "stable", "nominal_r1", "worst_r1", "nominal_pes_pct",
+            "worst_pes_pct", "nominal_pes_noise_pct", "worst_pes_noise_pct")
+    missing = [c for c in need if c not in designs.columns]
+    if missing:
+        raise InvalidParameterError(f"front_figure: designs lacks columns {missing}")
+    targets = dict(targets or {})
+    bad = [k for k in targets if k not in FRONT_AXES]
+    if bad:
+        raise InvalidParameterError(
+            f"front_figure: targets keys must be among {tuple(FRONT_AXES)}, got {bad}"
+        )
+    fig = Figure(figsize=(8.4, 6.4), layout="constrained")
+    axes = fig.subplots(2, 2, sharey="row")
+    conv_shades = ("#1f77b4", "#6baed6", "#08519c", "#9ecae1")
+    prop_markers = ("*", "P", "o", "X")
+    curves = [g for g in designs.group.unique() if designs[designs.group == g].kind.iloc[0] != "proposed"]
+    proposed = [g for g in designs.group.unique() if g not in curves]
+    for col, (axis, (xlabel, pre)) in enumerate(FRONT_AXES.items()):
+        for row, suffix in enumerate(("pes_pct", "pes_noise_pct")):
+            ax = axes[row, col]
+            ycol, xcol = f"{pre}_{suffix}", f"{axis}_r1"
+            ok = designs[designs.stable] if axis == "worst" else designs[designs.nominal_r1 > 0]
+            k_conv = 0
+            for g in curves:
+                d = ok[ok.group == g].sort_values("parameter_hz")
+                kind = d.kind.iloc[0] if len(d) else "outer_retuned"
+                if kind == "outer_retuned":
+                    colour, style = DESIGN_COLOURS["none"], "-"
+                else:
+                    colour = conv_shades[k_conv % len(conv_shades)]
+                    style = "-" if "butterworth" in g else "--"
+                    k_conv += 1
+                ax.plot(d[xcol], d[ycol], linestyle=style, marker=".", markersize=3, color=colour, label=g)
+            for k, g in enumerate(proposed):
+                d = ok[ok.group == g]
+                colour = DESIGN_COLOURS["proposed"] if k == 0 else shade(DESIGN_COLOURS["proposed"],
+                                                                          VARIANT_SHADES[(k - 1) % 5])
+                ax.plot(d[xcol], d[ycol], linestyle="none", marker=prop_markers[k % 4], markersize=9,
+                        color=colour, markeredgecolor="black", markeredgewidth=0.5, label=g)
+            if axis in targets:
+                ax.axvline(targets[axis], color="black", linestyle=":", linewidth=1.0)
+            ax.set_ylim(*pes_range_pct)
+            ax.grid(True, alpha=0.3)
+            if row == 1:
+                ax.set_xlabel(xlabel)
+            if col == 0:
+                ax.set_ylabel("PES variance reduction [%]\n" + ("disturbance only" if row == 0 else
+                                                                 "with sensor noise"))
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize="small", frameon=False)
     if title:
         fig.suptitle(title)
     return fig

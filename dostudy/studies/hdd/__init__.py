@@ -9,12 +9,15 @@
 * :mod:`.level_scan` -- every design level against that rule, and the metric's degeneracy;
 * :mod:`.baseline` -- the conventional DO at equal robustness, its trade-off and the paper-match search;
 * :mod:`.robustness` -- every design on perturbed plants (resonance and damping maps);
+* :mod:`.fronts` -- families of designs on the plant map: PES reduction against nominal and
+  worst-case ``r1`` (Pareto fronts), refined at operating points;
+* :mod:`.front_readings` -- the fronts read at the study's operating points, and the verdicts;
 * :mod:`.claims` -- every quantitative claim against its reproduction;
 * :mod:`.sampled` -- the DO on a sampled servo: the continuous design discretized against the
   direct discrete design, at a DSP's rate and delay.
 """
 
-from . import baseline, claims, design_level, robustness, sampled
+from . import baseline, claims, design_level, front_readings, fronts, robustness, sampled
 from .analyses import (
     PESResult,
     accumulated_pes,
@@ -37,6 +40,8 @@ __all__ = [
     "baseline",
     "design_level",
     "robustness",
+    "fronts",
+    "front_readings",
     "sampled",
     "design_level_table",
     "metric_degeneracy",

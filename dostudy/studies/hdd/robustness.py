@@ -44,6 +44,7 @@ __all__ = [
     "DesignSpec",
     "study_designs",
     "perturbed_parameters",
+    "scale_axis",
     "stationary_variance",
     "RobustnessSummary",
     "RobustnessMap",
@@ -263,7 +264,12 @@ class RobustnessMap:
         return pd.DataFrame([dataclasses.asdict(s) for s in self.summaries.values()])
 
 
-def _axis(name: str, bounds, n_name: str, n, *, log: bool) -> np.ndarray:
+def scale_axis(name: str, bounds, n_name: str, n, *, log: bool) -> np.ndarray:
+    """A validated grid of ``n`` scale factors on ``bounds`` (linear, or geometric with ``log``).
+
+    The nominal factor 1 is snapped exactly when the grid comes within 1e-12 of it; ``name`` and
+    ``n_name`` name the arguments in the error messages.
+    """
     try:
         lo, hi = bounds
     except (TypeError, ValueError) as exc:
@@ -402,8 +408,8 @@ def robustness_map(
         params = study_params if study_params is not None else load_hdd_parameters()
     if not isinstance(params, HDDParameters):
         raise InvalidParameterError(f"params must be HDDParameters, got {type(params).__name__}")
-    fsc = _axis("resonance_scale", resonance_scale, "n_resonance", n_resonance, log=False)
-    zsc = _axis("damping_scale", damping_scale, "n_damping", n_damping, log=True)
+    fsc = scale_axis("resonance_scale", resonance_scale, "n_resonance", n_resonance, log=False)
+    zsc = scale_axis("damping_scale", damping_scale, "n_damping", n_damping, log=True)
     perturbed_parameters(params, float(fsc[-1]), float(zsc[-1]))  # checks zeta < 1 up front
     if reference is not None and reference not in specs:
         raise InvalidParameterError(
