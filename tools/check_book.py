@@ -107,14 +107,75 @@ def remote_references(html_text: str) -> list[str]:
     return p.remote
 
 
+_VOID_TAGS = frozenset(
+    ("area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track", "wbr")
+)
+
+
+class _Figures(html.parser.HTMLParser):
+    """Images in notebook outputs (``div.cell_output``) and whether a ``<figure>`` captions them."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.stack: list[tuple[str, bool]] = []  # (tag, is a cell output)
+        self.figures: list[dict] = []  # open <figure>s: their images and whether a caption was seen
+        self.uncaptioned: list[str] = []
+        self.n_images = 0
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            if any(out for _, out in self.stack):
+                self.n_images += 1
+                src = (a.get("src") or "")[:60]
+                if self.figures:
+                    self.figures[-1]["imgs"].append(src)
+                else:
+                    self.uncaptioned.append(src)
+            return
+        if tag == "figure":
+            self.figures.append({"imgs": [], "caption": False})
+        elif tag == "figcaption" and self.figures:
+            self.figures[-1]["caption"] = True
+        if tag not in _VOID_TAGS:
+            self.stack.append((tag, "cell_output" in (a.get("class") or "").split()))
+
+    def handle_endtag(self, tag):
+        if tag in _VOID_TAGS:
+            return
+        while self.stack:  # close up to the matching tag (Sphinx's HTML is well formed)
+            t, _ = self.stack.pop()
+            if t == tag:
+                break
+        if tag == "figure" and self.figures:
+            f = self.figures.pop()
+            if not f["caption"]:
+                self.uncaptioned += f["imgs"]
+
+
+def uncaptioned_figures(html_text: str) -> tuple[int, list[str]]:
+    """``(images in notebook outputs, the sources of those without a figure caption)``."""
+    p = _Figures()
+    p.feed(html_text)
+    return p.n_images, p.uncaptioned
+
+
 def static_check(html_dir: Path) -> list[str]:
-    """Problems found without a browser: remote assets in any built page or the viewer."""
+    """Problems found without a browser: remote assets in any built page or the viewer, and
+    notebook figures without a caption (a MyST figure: ``mystnb.figure`` cell metadata)."""
     problems = []
     for page in sorted(html_dir.rglob("*.html")):
         if "_static" in page.parts:
             continue
-        refs = remote_references(page.read_text(errors="replace"))
+        text = page.read_text(errors="replace")
+        refs = remote_references(text)
         problems += [f"{page.relative_to(html_dir)}: loads a remote resource {r}" for r in refs]
+        _, bare = uncaptioned_figures(text)
+        if bare:
+            problems.append(
+                f"{page.relative_to(html_dir)}: {len(bare)} notebook figure(s) without a caption "
+                f"(add mystnb.figure caption metadata to the cell): {bare[:3]}"
+            )
     return problems
 
 

@@ -362,6 +362,26 @@ def test_remote_references(snippet, n_remote):
     assert len(check_book.remote_references(snippet)) == n_remote
 
 
+_OUT = '<div class="cell_output docutils container">{}</div>'
+
+
+@pytest.mark.parametrize(
+    ("snippet", "n_images", "n_bare"),
+    [
+        # a MyST figure with its caption (myst-nb's rendering of mystnb.figure metadata)
+        (_OUT.format('<figure id="fig-a"><img src="a.png"><figcaption><p>W</p></figcaption></figure>'), 1, 0),
+        (_OUT.format('<img src="b.png" alt="">'), 1, 1),  # a bare output image
+        (_OUT.format('<figure><img src="c.png"></figure>'), 1, 1),  # a figure without caption
+        ('<figure><img src="d.png"></figure>', 0, 0),  # not a notebook output (e.g. a diagram)
+        (_OUT.format('<p>t<br></p><img src="e.png"><figure><img src="f.png"><figcaption>x</figcaption>'
+                     "</figure>"), 2, 1),
+    ],
+)
+def test_uncaptioned_figures(snippet, n_images, n_bare):
+    n, bare = check_book.uncaptioned_figures(snippet)
+    assert (n, len(bare)) == (n_images, n_bare)
+
+
 def _png(rgb: np.ndarray) -> bytes:
     from PIL import Image
 
