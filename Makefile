@@ -43,12 +43,14 @@ nbval: $(STAMP)
 	$(PY) -m pytest -q -p no:cacheprovider --nbval notebooks/ --nbval-sanitize-with tools/nbval_sanitize.cfg
 
 # Portability: the committed outputs must come out the same under another OpenBLAS kernel (it
-# rounds as another CPU would). `test` runs the notebooks of the synthesis and the discrete designs
-# (02, 03, 07, 08) under Sandybridge (09 too when run by hand: it passed on 2026-12-24, 69 cells, but
-# takes 23 min under that kernel, which would put CI near its time limit); `portability` runs every notebook and the README's design
+# rounds as another CPU would). `test` runs the notebooks of the synthesis, the discrete designs and
+# the HDD fronts (02, 03, 07, 08, 10) under Sandybridge (09 too when run by hand: it passed on
+# 2026-12-24, 69 cells, but takes 23 min under that kernel, which would put CI near its time
+# limit); `portability` runs every notebook and the README's design
 # commands under every kernel this CPU supports.
 SECOND_KERNEL ?= Sandybridge
-SECOND_KERNEL_NOTEBOOKS ?= 02_framework.ipynb 03_allpass_inverse.ipynb 07_sampled_servo.ipynb 08_nss_benchmark.ipynb
+SECOND_KERNEL_NOTEBOOKS ?= 02_framework.ipynb 03_allpass_inverse.ipynb 07_sampled_servo.ipynb 08_nss_benchmark.ipynb \
+	10_hdd_fronts.ipynb
 nbval-second-kernel: $(STAMP)
 	@echo "==> notebooks under OPENBLAS_CORETYPE=$(SECOND_KERNEL): $(SECOND_KERNEL_NOTEBOOKS)"
 	$(PY) tools/portability.py --kernels $(SECOND_KERNEL) --notebooks --only $(SECOND_KERNEL_NOTEBOOKS)

@@ -4,6 +4,7 @@ format: jb-book
 root: intro
 parts:
   - caption: The study
+    numbered: true  # chapter numbers = notebook numbers; figures are numbered per chapter (Fig. 5.3)
     chapters:
       - file: notebooks/01_conventional_do
       - file: notebooks/02_framework

@@ -242,9 +242,10 @@ class RerunViewer(SphinxDirective):
         return [nodes.raw("", markup, format="html")]
 
 
+# the status second: on a narrow screen the table scrolls sideways and the verdict stays in view
 _CLAIM_HEADERS = {
-    "id": "id", "source": "source", "claim": "claim", "paper_value": "paper",
-    "reproduced_value": "reproduced", "status": "status", "rule": "rule", "note": "note",
+    "id": "id", "status": "status", "source": "source", "claim": "claim", "paper_value": "paper",
+    "reproduced_value": "reproduced", "rule": "rule", "note": "note",
     "where": "computed in",
 }
 

@@ -22,7 +22,7 @@ REQUIRED = [
     "Q stabilizes the fictitious plant (the Q loop)",
     "the stability guarantee covers the realized DO loop (every compensator)",
     "compensator poles farther from the origin: a more stable DO",
-    "complex poles lose less margin than real poles (same -3 dB)",
+    "complex poles lose less margin than real poles",
 ]
 CHECKS = [
     "outer-loop crossover of P_id C",
@@ -104,3 +104,19 @@ def test_write_claims_roundtrip(tmp_path):
 def test_bad_interpretation():
     with pytest.raises(InvalidParameterError):
         claims.claims_table(reference="paper")
+
+
+def test_status_readings_grades_by_how_many_readings_agree():
+    assert claims.status_readings([True, True]) == "reproduced"
+    assert claims.status_readings([True, False]) == "partly"  # C13: same tau yes, same -3 dB no
+    assert claims.status_readings([False, False]) == "not reproduced"
+    with pytest.raises(ValueError, match="at least one"):
+        claims.status_readings([])
+
+
+def test_status_range_needs_the_effect_near_the_edge():
+    edge = 430.0
+    assert claims.status_range(300.0, edge) == "reproduced"  # within a factor 2 below the edge
+    assert claims.status_range(edge / claims.RANGE_FACTOR, edge) == "reproduced"
+    assert claims.status_range(1.22, edge) == "partly"  # C16: worse only far below the paper's edge
+    assert claims.status_range(0.0, edge) == "not reproduced"

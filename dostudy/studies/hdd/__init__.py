@@ -13,6 +13,7 @@
   worst-case ``r1`` (Pareto fronts), refined at operating points;
 * :mod:`.front_readings` -- the fronts read at the study's operating points, and the verdicts;
 * :mod:`.claims` -- every quantitative claim against its reproduction;
+* :mod:`.claim_rules` -- the rules that grade it;
 * :mod:`.sampled` -- the DO on a sampled servo: the continuous design discretized against the
   direct discrete design, at a DSP's rate and delay.
 """

@@ -276,6 +276,8 @@ def headline_figures(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpr
         overlapping the paper's 500 Hz-3 kHz / 430 Hz-3 kHz most, or None),
         ``T_worse_below_hz`` (True if ``y/d`` is worse somewhere below the low edge of
         ``T_band_hz``), ``T_max_degradation_db`` (largest degradation below that edge [dB]),
+        ``T_worse_up_to_hz`` (the highest grid frequency below that edge where ``y/d`` is worse,
+        0 if nowhere [Hz]),
         ``pes_improvement_pct`` (simulation), ``pes_improvement_analytic_pct``,
         ``compensator_tau_hz``, ``compensator_zeta``, ``M``.
     """
@@ -289,12 +291,13 @@ def headline_figures(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpr
     T_bands = improvement_bands(T[ref], T["proposed"], f)
     S_band = band_covering(S_bands, *CONFIG.paper_S_band_hz)
     T_band = band_covering(T_bands, *CONFIG.paper_T_band_hz)
-    worse_db = -math.inf
+    worse_db, worse_up_to = -math.inf, 0.0
     if T_band is not None:
         fl = f[f < T_band[0]]
         if fl.size:
             r = 20 * np.log10(np.abs(response_hz(T["proposed"], fl)) / np.abs(response_hz(T[ref], fl)))
             worse_db = float(np.max(r))
+            worse_up_to = float(fl[r > 0].max()) if np.any(r > 0) else 0.0
     pes = pes_comparison(study, duration_s=pes_duration_s)
     spec = study.compensator.spec
     tau, zeta = spec.complex_poles[0] if spec.complex_poles else (math.nan, math.nan)
@@ -316,6 +319,7 @@ def headline_figures(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpr
         "T_band_hz": T_band,
         "T_worse_below_hz": bool(worse_db > 0),
         "T_max_degradation_db": worse_db,
+        "T_worse_up_to_hz": worse_up_to,
         "pes_improvement_pct": pes.improvement_pct,
         "pes_improvement_analytic_pct": pes.improvement_analytic_pct,
         "compensator_tau_hz": tau / (2 * math.pi),

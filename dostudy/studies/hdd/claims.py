@@ -8,23 +8,11 @@ Two kinds of rows (column ``kind``):
   960 Hz crossover is chosen, the Riccati cross-check is ours), graded with
   :data:`CHECK_STATUSES`.  Checks are never counted as reproduced claims.
 
-Every status comes from a rule function below, none is set by hand.  The rules:
+Every status comes from a rule function of :mod:`.claim_rules` (re-exported here), none is set
+by hand; the rules are defined there and on the claims page.
 
-``rel``
-    reproduced when within :data:`REL_TOL` (5 %) of the paper's value; partly when within a
-    factor :data:`PARTLY_FACTOR` (2) and of the same sign; otherwise not reproduced.
-``db``
-    reproduced within :data:`DB_TOL` (1 dB); partly within :data:`DB_TOL_PARTLY` (6 dB, a
-    factor 2 in amplitude); otherwise not reproduced.
-``band``
-    reproduced when each edge is within one-third octave (a factor :data:`BAND_FACTOR` =
-    2^(1/3)) of the paper's edge; partly when each edge is within a factor 2; otherwise (or no
-    band) not reproduced.  (An overlap alone is no longer "partly": 1 Hz-1.82 kHz against
-    500 Hz-3 kHz has a lower edge 9 octaves off.)
-``exact``
-    reproduced when equal (an order).
-``yes/no``
-    a qualitative statement: reproduced when the measured answer is the paper's.
+Rows whose paper value is *derived* (the paper states a formula, the study evaluates it with
+the paper's own data) say so in ``paper_value``.
 
 Values are strings with fixed rounding (stable text for nbval); nothing is NaN.  Column
 ``where`` is the book page and section that shows the computation (a path relative to the book
@@ -43,7 +31,26 @@ import pandas as pd
 from ...do.metric import nyquist_metrics, proposition_table
 from ...do.observer import do_controller
 from . import analyses as analysis
+from .claim_rules import (
+    BAND_FACTOR,
+    CHECK_STATUSES,
+    DB_TOL,
+    DB_TOL_PARTLY,
+    PARTLY_FACTOR,
+    RANGE_FACTOR,
+    REL_TOL,
+    RULES,
+    STATUSES,
+    status_band,
+    status_db,
+    status_exact,
+    status_range,
+    status_readings,
+    status_rel,
+    status_yes_no,
+)
 from .config import CONFIG
+from .interpretation import Interpretation
 from .measures import response_hz
 from .pipeline import design_level_check, noise_gain_of
 
@@ -63,13 +70,14 @@ __all__ = [
     "status_band",
     "status_exact",
     "status_yes_no",
+    "status_readings",
+    "status_range",
+    "RANGE_FACTOR",
     "claims_table",
     "summary",
     "write_claims",
 ]
 
-STATUSES = ("reproduced", "partly", "not reproduced")
-CHECK_STATUSES = ("pass", "fail")
 KINDS = ("claim", "check")
 COLUMNS = (
     "id",
@@ -83,66 +91,11 @@ COLUMNS = (
     "note",
     "where",
 )
-#: Tolerances of the rules.
-REL_TOL = 0.05
-PARTLY_FACTOR = 2.0
-DB_TOL, DB_TOL_PARTLY = 1.0, 6.0
-BAND_FACTOR = 2.0 ** (1.0 / 3.0)
-#: The rules as named in column ``rule`` (each defined in the module docstring and on the claims page).
-RULES = {
-    "rel": "5 % / factor 2",
-    "db": "1 dB / 6 dB",
-    "band": "1/3 octave / factor 2",
-    "exact": "exact",
-    "yes/no": "yes/no",
-}
 
 _P05 = "notebooks/05_hdd_application.html"
 _P02 = "notebooks/02_framework.html"
 _P04 = "notebooks/04_compensator_metric.html"
 _P01 = "notebooks/01_conventional_do.html"
-
-
-def status_rel(value: float, target: float) -> str:
-    """Rule ``rel`` (see the module docstring)."""
-    if not (math.isfinite(value) and math.isfinite(target)) or target == 0:
-        return STATUSES[2]
-    if abs(value / target - 1.0) <= REL_TOL:
-        return STATUSES[0]
-    ratio = value / target
-    if 1.0 / PARTLY_FACTOR <= ratio <= PARTLY_FACTOR:
-        return STATUSES[1]
-    return STATUSES[2]
-
-
-def status_db(value: float, target: float) -> str:
-    """Rule ``db``."""
-    e = abs(value - target)
-    return STATUSES[0] if e <= DB_TOL else STATUSES[1] if e <= DB_TOL_PARTLY else STATUSES[2]
-
-
-def status_band(band, target) -> str:
-    """Rule ``band``: ``band`` and ``target`` are ``(lo, hi)`` [Hz]; ``band`` may be None."""
-    if band is None:
-        return STATUSES[2]
-    lo, hi = band
-    tlo, thi = target
-    worst = max(max(lo / tlo, tlo / lo), max(hi / thi, thi / hi))
-    if worst <= BAND_FACTOR * (1 + 1e-12):
-        return STATUSES[0]
-    if worst <= 2.0:
-        return STATUSES[1]
-    return STATUSES[2]
-
-
-def status_exact(value, target) -> str:
-    """Rule ``exact``."""
-    return STATUSES[0] if value == target else STATUSES[2]
-
-
-def status_yes_no(measured: bool, paper: bool) -> str:
-    """Rule ``yes/no``."""
-    return STATUSES[0] if bool(measured) == bool(paper) else STATUSES[2]
 
 
 def _check(ok: bool) -> str:
@@ -204,18 +157,19 @@ def _propositions(study) -> tuple[bool, bool, int, int, str]:
     t = proposition_table(do_loop, w_c=w_c)
     p1 = t[(t["group"] == "P1 distance") & (t["filter"] == "two real poles")].sort_values("tau_rad_s")
     p1_ok = bool(np.all(np.diff(p1["pm_deg"].to_numpy()) > 0))
-    p2 = t[t["group"] == "P2 same -3 dB"]
-    real_pm = float(p2[p2["filter"] == "two real poles"]["pm_deg"].iloc[0])
-    complex_pm = p2[p2["filter"] != "two real poles"]["pm_deg"].to_numpy()
-    p2_ok = bool(np.all(complex_pm > real_pm))
-    n_better = int(np.sum(complex_pm > real_pm))
     txt = (
         f"P1: PM {', '.join(f'{v:.1f}' for v in p1['pm_deg'])} deg for tau = "
-        f"{', '.join(f'{v / w_c:.0f}' for v in p1['tau_rad_s'])} x w_c; "
-        f"P2 (same -3 dB): PM {', '.join(f'{v:.1f}' for v in complex_pm)} deg (complex) vs "
-        f"{real_pm:.1f} deg (real)"
+        f"{', '.join(f'{v / w_c:.0f}' for v in p1['tau_rad_s'])} x w_c"
     )
-    return p1_ok, p2_ok, n_better, len(complex_pm), txt
+    p2 = {}
+    for reading in ("same -3 dB", "same tau"):
+        g = t[t["group"] == f"P2 {reading}"]
+        real_pm = float(g[g["filter"] == "two real poles"]["pm_deg"].iloc[0])
+        complex_pm = g[g["filter"] != "two real poles"]["pm_deg"].to_numpy()
+        p2[reading] = (int(np.sum(complex_pm > real_pm)), len(complex_pm))
+        txt += (f"; P2 ({reading}): PM {', '.join(f'{v:.1f}' for v in complex_pm)} deg (complex) vs "
+                f"{real_pm:.1f} deg (real)")
+    return p1_ok, p2, txt
 
 
 def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretation) -> pd.DataFrame:
@@ -254,7 +208,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         else f"the conventional DO ({it.baseline_family} Q, {_hz(study.baseline_bandwidth_hz)}, "
         f"rule {it.baseline_rule})"
     )
-    tag = f"[{it.label()}]"
+    # the claims page states the default interpretation once; a note names it only when it differs
+    tag = "" if it == Interpretation() else f" [{it.label()}]"
     W1inv = 1 / study.W1
     W2inv = 1 / study.W2
     rows = []
@@ -330,12 +285,13 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "claim",
         "Sec. 4 (text after Fig. 6)",
         "gamma of the LMI design",
-        "1 ('in general')",
+        "not reported ('in general, gamma = 1')",
         f"{pq.gamma:.3f}",
         RULES["rel"],
         status_rel(pq.gamma, 1.0),
-        "verified H-infinity norm of the weighted closed loop of eq. (12); with gamma > 1 the guaranteed "
-        f"residual is gamma/|W1|, not 1/|W1|; {level_txt}",
+        "the paper reports no achieved gamma, only that it is 1 in general; graded against 1. Verified "
+        "H-infinity norm of the weighted closed loop of eq. (12); with gamma > 1 the guaranteed "
+        f"residual is gamma/|W1|, not 1/|W1| (so C6 is this row's gamma read at 10 Hz); {level_txt}",
         f"{_P02}#lmi-synthesis-of-q-eq-13",
     )
     from ...synthesis.design import closed_loop_maps
@@ -357,7 +313,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "claim",
         "Sec. 5.2",
         "order of Q",
-        "6",
+        "6 (derived: the paper states O(W1) + O(W2) + O(P_r))",
         str(paper.proposed.q_order),
         RULES["exact"],
         status_exact(paper.proposed.q_order, 6),
@@ -369,7 +325,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "claim",
         "Sec. 5.2",
         "order of the DO",
-        "8",
+        "8 (derived: the paper states O(Q) + O(P_n))",
         str(paper.proposed.order),
         RULES["exact"],
         status_exact(paper.proposed.order, 8),
@@ -405,7 +361,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         status_yes_no(n_bad == 0, True),
         f"Theorem 1 covers the loop of Q and P = P_id/P_n; the realized DO adds the compensator of eq. (20), "
         f"whose stability the eq. (23) search checks candidate by candidate "
-        f"(the {it.metric_loop} loop) {tag}",
+        f"(the {it.metric_loop} loop){tag}",
         f"{_P04}#the-m-landscape-over-tau-zeta",
     )
     lim = h["stability_limit_hz"]
@@ -420,7 +376,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "bisection on the Butterworth Q bandwidth with P_id and the outer controller C (bracket 0.01 %)",
         f"{_P01}#trial-and-error-raising-the-q-bandwidth-destabilizes-the-real-loop",
     )
-    p1_ok, p2_ok, n_better, n_complex, p_txt = _propositions(study)
+    p1_ok, p2, p_txt = _propositions(study)
     add(
         "claim",
         "Proposition 1, Sec. 3.2",
@@ -435,12 +391,12 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
     add(
         "claim",
         "Proposition 2, Sec. 3.2",
-        "complex poles lose less margin than real poles (same -3 dB)",
+        "complex poles lose less margin than real poles",
         "yes",
-        "yes" if p2_ok else f"no: {n_better} of {n_complex} complex pairs lose less",
-        RULES["yes/no"],
-        status_yes_no(p2_ok, True),
-        p_txt,
+        "; ".join(f"{reading}: {k} of {n} complex pairs lose less" for reading, (k, n) in p2.items()),
+        RULES["readings"],
+        status_readings(k == n for k, n in p2.values()),
+        "'the same filter' read at the same -3 dB frequency and at the same tau; " + p_txt,
         f"{_P04}#propositions-1-and-2-on-the-hdd-do-loop",
     )
     # ---- the headline comparison (Figures 8-11)
@@ -453,7 +409,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         RULES["band"],
         status_band(h["S_band_hz"], CONFIG.paper_S_band_hz),
         f"|u_Pin/d| of the proposed DO below that of {ref_txt}; all bands: "
-        f"{'; '.join(_band(b) for b in h['S_bands_hz']) or 'none'} {tag}",
+        f"{'; '.join(_band(b) for b in h['S_bands_hz']) or 'none'}{tag}",
         f"{_P05}#sensitivity-u-p-in-d-figure-8",
     )
     add(
@@ -466,19 +422,21 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         status_band(h["T_band_hz"], CONFIG.paper_T_band_hz),
         f"against {ref_txt}; y = P_id u_Pin, so the ratio of y/d between two designs equals that of u_Pin/d "
         f"and the two bands cannot differ (the paper's 500 Hz and 430 Hz edges are mutually "
-        f"inconsistent) {tag}",
+        f"inconsistent){tag}",
         f"{_P05}#torque-transfer-y-d-figure-10",
     )
-    worse, deg = h["T_worse_below_hz"], h["T_max_degradation_db"]
+    worse, deg, up_to = h["T_worse_below_hz"], h["T_max_degradation_db"], h["T_worse_up_to_hz"]
+    edge = CONFIG.paper_T_band_hz[0]  # the paper's "below the band": below its 430 Hz edge
     add(
         "claim",
         "Sec. 4, Fig. 10",
         "y/d slightly worse below the band",
         "yes (small)",
-        f"yes, up to {deg:.2f} dB" if worse else "no",
-        RULES["yes/no"],
-        status_yes_no(worse, True),
-        f"largest |y/d| ratio (proposed / {it.reference}) below the low band edge {tag}",
+        f"yes, by up to {deg:.2f} dB, below {up_to:.3g} Hz (paper's edge {_hz(edge)})" if worse else "no",
+        RULES["range"],
+        status_range(up_to if worse else 0.0, edge),
+        f"largest |y/d| ratio (proposed / {it.reference}) below the low edge of the improved band, and "
+        f"the highest frequency where it exceeds 0 dB, against the paper's edge{tag}",
         f"{_P05}#torque-transfer-y-d-figure-10",
     )
     rms = _fig9_rms(study)
@@ -505,7 +463,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         status_rel(p, CONFIG.paper_pes_improvement_pct),
         f"{it.disturbance} simulated disturbance, accumulation = {it.accumulation}, against {ref_txt}; exact "
         f"value {h['pes_improvement_analytic_pct']:.1f} %. The paper's Figure 11 is a measured PSD (an HDD "
-        f"with its real disturbances); this one is simulated with a stated spectrum {tag}",
+        f"with its real disturbances); this one is simulated with a stated spectrum{tag}",
         f"{_P05}#random-disturbances-pes-spectrum-and-accumulated-pes-figure-11",
     )
     # ---- checks: design targets met by construction, internal cross-checks
@@ -559,7 +517,7 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "yes" if h["stable"] else "no",
         "check: Re(poles) < 0",
         _check(h["stable"]),
-        f"poles of the three servo loops, hidden modes included {tag}",
+        f"poles of the three servo loops, hidden modes included{tag}",
         f"{_P05}#internal-stability-of-every-loop",
     )
     q0 = float(np.real(response_hz(pq.Q, [0.0])[0]))
