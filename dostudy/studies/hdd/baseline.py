@@ -24,12 +24,14 @@ sentinels (below); split, each would repeat the column conventions.
 Sentinels (no NaN anywhere)
 ---------------------------
 Rows whose closed loop is unstable have ``stable=False``, and every metric column holds
-the value in :data:`UNSTABLE_SENTINELS`: ``r1``, ``gm_db``, ``pm_deg``, every percentage
-and every band edge ``0.0``; ``pes_var`` ``inf`` (the stationary variance diverges); band
-counts ``0``; flags ``False``.  A stable row without an improvement band overlapping the
-paper's band has that band's edges ``0.0`` and ``*_has_band=False`` (the convention of
-:func:`~.analyses.interpretation_sweep`); without a T band, or with one that starts at the
-grid's lower end, ``T_worse_below=False`` and ``T_max_degradation_db=0.0``.
+the value in :data:`UNSTABLE_SENTINELS`: ``r1``, ``gm_db``, ``pm_deg``, ``pes_var`` and the
+PES percentages as the study's one convention :data:`.measures.UNSTABLE_METRICS` (``r1 = 0``,
+margins ``-inf``, variance ``inf``, PES change ``-inf``: never a value a stable loop could
+have); band edges and ``T_max_degradation_db`` ``0.0``; band counts ``0``; flags ``False``.
+A stable row without an improvement band overlapping the paper's band has that band's edges
+``0.0`` and ``*_has_band=False`` (the convention of :func:`~.analyses.interpretation_sweep`);
+without a T band, or with one that starts at the grid's lower end, ``T_worse_below=False``
+and ``T_max_degradation_db=0.0``.
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ from ...servo.loop import STRUCTURES, ServoLoop, servo_loop
 from ...validation import check_positive
 from .config import CONFIG
 from .measures import (
+    UNSTABLE_METRICS,
     analytic_variance,
     band_covering,
     frequency_grid,
@@ -108,11 +111,11 @@ _COMPARISON_COLUMNS = (
 
 #: Values of the metric columns of an unstable row (see the module docstring).
 UNSTABLE_SENTINELS = {
-    "r1": 0.0,
-    "gm_db": 0.0,
-    "pm_deg": 0.0,
-    "pes_var": math.inf,
-    "pes_change_vs_none_pct": 0.0,
+    "r1": UNSTABLE_METRICS["r1"],
+    "gm_db": UNSTABLE_METRICS["gm_db"],
+    "pm_deg": UNSTABLE_METRICS["pm_deg"],
+    "pes_var": UNSTABLE_METRICS["pes_variance"],
+    "pes_change_vs_none_pct": UNSTABLE_METRICS["pes_improvement_pct"],
     "S_has_band": False,
     "S_band_lo_hz": 0.0,
     "S_band_hi_hz": 0.0,
@@ -123,7 +126,7 @@ UNSTABLE_SENTINELS = {
     "T_n_bands": 0,
     "T_worse_below": False,
     "T_max_degradation_db": 0.0,
-    "pes_improvement_pct": 0.0,
+    "pes_improvement_pct": UNSTABLE_METRICS["pes_improvement_pct"],
 }
 
 

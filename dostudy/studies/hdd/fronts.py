@@ -22,8 +22,9 @@ are against the study's own outer loop without DO (960 Hz) *on the same perturbe
 noise level is a stated choice (:attr:`FrontOptions.noise_share`); because both variances are
 kept per point, any other share is a re-reading of the same table (:func:`pes_reduction`).
 
-No NaN anywhere: an unstable point has ``r1 = 0``, infinite variances and the reduction
-``-inf``; a design that is unstable on any point has ``worst_r1 = 0`` and ``stable = False``.
+No NaN anywhere: an unstable point has the study's one convention
+(:data:`.measures.UNSTABLE_METRICS`: ``r1 = 0``, infinite variances, the reduction ``-inf``);
+a design that is unstable on any point has ``worst_r1 = 0`` and ``stable = False``.
 Frequencies in [Hz].
 """
 
@@ -51,7 +52,7 @@ from ..sweep import EXECUTORS, sweep
 from .config import CONFIG
 from .front_readings import read_front
 from .interpretation import INTERPRETATION_OPTIONS
-from .measures import stationary_variance
+from .measures import UNSTABLE_METRICS, stationary_variance
 from .pipeline import noise_gain_of, q_design_at, realize_proposed, study_base
 from .robustness import DesignSpec, perturbed_parameters, scale_axis
 
@@ -257,7 +258,9 @@ def _point(spec: DesignSpec, params: HDDParameters, fs_hz: float) -> dict:
     """One design on one plant: stability, r1, disturbance and unit-noise PES variances."""
     loop = spec.loop(hdd_models(params).P_id)
     if not loop.stable:
-        return dict(stable=False, r1=0.0, pes_variance=math.inf, noise_variance=math.inf)
+        u = UNSTABLE_METRICS
+        return dict(stable=False, r1=u["r1"], pes_variance=u["pes_variance"],
+                    noise_variance=u["pes_variance"])
     r1, _ = modulus_margin_exact(OpenLoop(loop.L_total))  # 1/||S||_inf, the level-set norm
     T = control.feedback(loop.L_total, 1)  # y = -T n for noise n on the measured position
     return dict(
@@ -285,7 +288,7 @@ def _design_rows(recipe: tuple, resonance_scales, damping_scales, fs_hz: float) 
                 )
             )
     loop = spec.loop(hdd_models(params).P_id)
-    margins = dict(gm_db=-math.inf, pm_deg=-math.inf)
+    margins = dict(gm_db=UNSTABLE_METRICS["gm_db"], pm_deg=UNSTABLE_METRICS["pm_deg"])
     if loop.stable:
         nm = nyquist_metrics(loop.L_total, alpha=CONFIG.alpha)
         margins = dict(gm_db=float(nm.gm_db), pm_deg=float(nm.pm))
@@ -297,7 +300,7 @@ def pes_reduction(variance, reference_variance) -> np.ndarray:
     v, r = np.asarray(variance, float), np.asarray(reference_variance, float)
     with np.errstate(invalid="ignore", divide="ignore"):
         out = 100.0 * (1.0 - v / r)
-    return np.where(np.isfinite(v), out, -math.inf)
+    return np.where(np.isfinite(v), out, UNSTABLE_METRICS["pes_improvement_pct"])
 
 
 def pareto_mask(x, y) -> np.ndarray:

@@ -33,7 +33,20 @@ __all__ = [
     "band_covering",
     "analytic_variance",
     "stationary_variance",
+    "UNSTABLE_METRICS",
 ]
+
+#: The study's one convention for the metrics of a loop that is not internally stable (every
+#: table of :mod:`.robustness`, :mod:`.baseline` and :mod:`.fronts`): no distance to -1 left,
+#: no margin, an unbounded PES variance and so an unbounded loss of PES (never NaN, and never a
+#: value a stable loop could have, such as a 0 % change).
+UNSTABLE_METRICS = {
+    "r1": 0.0,
+    "gm_db": -math.inf,
+    "pm_deg": -math.inf,
+    "pes_variance": math.inf,
+    "pes_improvement_pct": -math.inf,
+}
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,6 @@ Unstable points carry explicit sentinels, never NaN (see :data:`UNSTABLE_SENTINE
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -35,7 +34,7 @@ from ...models.params import HDDParameters, load_hdd_parameters
 from ...servo.loop import STRUCTURES, ServoLoop, servo_loop
 from ...validation import check_int, check_positive
 from .config import CONFIG
-from .measures import stationary_variance
+from .measures import UNSTABLE_METRICS, stationary_variance
 from .pipeline import Study
 
 __all__ = [
@@ -61,14 +60,9 @@ STATUS = {
     ),
 }
 
-#: Values written for an internally unstable loop (no margin left, unbounded PES).
-UNSTABLE_SENTINELS = {
-    "r1": 0.0,
-    "gm_db": -math.inf,
-    "pm_deg": -math.inf,
-    "pes_variance": math.inf,
-    "pes_improvement_pct": -math.inf,
-}
+#: Values written for an internally unstable loop (no margin left, unbounded PES): the study's
+#: one convention, :data:`.measures.UNSTABLE_METRICS`.
+UNSTABLE_SENTINELS = dict(UNSTABLE_METRICS)
 
 
 @dataclass(frozen=True)
