@@ -274,3 +274,16 @@ def test_paper_match_search_end_to_end_on_a_small_grid(plant):
     assert t["bandwidth_hz"].iloc[0] == pytest.approx(100.0)
     assert pm.n_candidates == 3 and pm.best["distance"] == t["distance"].min()
     assert pm.n_match_all == int(t["match_all"].sum())
+
+
+def test_unstable_rows_follow_the_study_convention():
+    """The baseline tables, the robustness map and the fronts mark an unstable loop alike."""
+    from dostudy.studies.hdd.measures import UNSTABLE_METRICS
+    from dostudy.studies.hdd.robustness import UNSTABLE_SENTINELS as MAP
+
+    same = {"r1": "r1", "gm_db": "gm_db", "pm_deg": "pm_deg", "pes_var": "pes_variance",
+            "pes_change_vs_none_pct": "pes_improvement_pct", "pes_improvement_pct": "pes_improvement_pct"}
+    for col, key in same.items():
+        assert bl.UNSTABLE_SENTINELS[col] == UNSTABLE_METRICS[key] == MAP[key], col
+    # a PES change of an unstable loop is below any a stable loop can have (not 0 %)
+    assert bl.UNSTABLE_SENTINELS["pes_change_vs_none_pct"] == -math.inf
