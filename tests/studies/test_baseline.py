@@ -24,7 +24,7 @@ from dostudy.servo.limits import conventional_do_stability_limit
 from dostudy.servo.loop import servo_loop
 from dostudy.servo.outer import outer_loop
 from dostudy.studies.hdd import baseline as bl
-from dostudy.studies.hdd import claims
+from dostudy.studies.hdd import claim_rules
 from dostudy.studies.hdd.config import CONFIG
 from dostudy.studies.hdd.measures import analytic_variance, band_covering, frequency_grid, improvement_bands
 
@@ -229,7 +229,7 @@ def test_match_rule_on_a_hand_made_table():
     assert_allclose(t["distance"].iloc[2], math.log2(third * 1.001) ** 2, rtol=1e-9)
     assert t["distance"].iloc[6] == math.inf
     # the tolerances are the claims rules
-    assert bl.EDGE_FACTOR == claims.BAND_FACTOR and bl.PES_RTOL == claims.REL_TOL
+    assert bl.EDGE_FACTOR == claim_rules.BAND_FACTOR and bl.PES_RTOL == claim_rules.REL_TOL
 
 
 def test_match_rule_when_the_proposed_loop_improves_nowhere():

@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from dostudy.errors import InvalidParameterError
-from dostudy.studies.hdd import claims
+from dostudy.studies.hdd import claim_rules, claims
 
 REQUIRED = [
     "|W1^-1| at 10 Hz",
@@ -46,8 +46,8 @@ def test_columns_rows_no_nan(table):
     for c in CHECKS:
         assert kinds.get(c) == "check", c
     assert not table.isna().any().any()
-    assert set(table.loc[table["kind"] == "claim", "status"]) <= set(claims.STATUSES)
-    assert set(table.loc[table["kind"] == "check", "status"]) <= set(claims.CHECK_STATUSES)
+    assert set(table.loc[table["kind"] == "claim", "status"]) <= set(claim_rules.STATUSES)
+    assert set(table.loc[table["kind"] == "check", "status"]) <= set(claim_rules.CHECK_STATUSES)
     assert (table["note"].str.len() > 0).all() and (table["source"].str.len() > 0).all()
     assert (table["rule"].str.len() > 0).all()
     assert table["where"].str.startswith("notebooks/").all()
@@ -70,21 +70,22 @@ def test_statuses_follow_the_rules_of_the_rows(table):
 
 
 def test_rules():
-    assert claims.status_db(-39.5, -40.0) == "reproduced"
-    assert claims.status_db(-36.0, -40.0) == "partly"
-    assert claims.status_db(-30.0, -40.0) == "not reproduced"
-    assert claims.status_rel(10.3, 10.8) == "reproduced"
-    assert claims.status_rel(20.0, 10.8) == "partly"
-    assert claims.status_rel(61.8, 10.8) == "not reproduced"
-    assert claims.status_rel(-10.8, 10.8) == "not reproduced"
-    assert claims.status_band((480.0, 3100.0), (500.0, 3000.0)) == "reproduced"
-    assert claims.status_band((600.0, 3700.0), (500.0, 3000.0)) == "reproduced"  # within 2^(1/3)
-    assert claims.status_band((800.0, 3000.0), (500.0, 3000.0)) == "partly"
-    assert claims.status_band((1.0, 1800.0), (500.0, 3000.0)) == "not reproduced"
-    assert claims.status_band(None, (500.0, 3000.0)) == "not reproduced"
-    assert claims.status_exact(6, 6) == "reproduced" and claims.status_exact(7, 6) == "not reproduced"
-    assert claims.status_yes_no(True, True) == "reproduced"
-    assert claims.status_yes_no(False, True) == "not reproduced"
+    assert claim_rules.status_db(-39.5, -40.0) == "reproduced"
+    assert claim_rules.status_db(-36.0, -40.0) == "partly"
+    assert claim_rules.status_db(-30.0, -40.0) == "not reproduced"
+    assert claim_rules.status_rel(10.3, 10.8) == "reproduced"
+    assert claim_rules.status_rel(20.0, 10.8) == "partly"
+    assert claim_rules.status_rel(61.8, 10.8) == "not reproduced"
+    assert claim_rules.status_rel(-10.8, 10.8) == "not reproduced"
+    assert claim_rules.status_band((480.0, 3100.0), (500.0, 3000.0)) == "reproduced"
+    assert claim_rules.status_band((600.0, 3700.0), (500.0, 3000.0)) == "reproduced"  # within 2^(1/3)
+    assert claim_rules.status_band((800.0, 3000.0), (500.0, 3000.0)) == "partly"
+    assert claim_rules.status_band((1.0, 1800.0), (500.0, 3000.0)) == "not reproduced"
+    assert claim_rules.status_band(None, (500.0, 3000.0)) == "not reproduced"
+    assert claim_rules.status_exact(6, 6) == "reproduced"
+    assert claim_rules.status_exact(7, 6) == "not reproduced"
+    assert claim_rules.status_yes_no(True, True) == "reproduced"
+    assert claim_rules.status_yes_no(False, True) == "not reproduced"
 
 
 def test_summary_counts(table):
@@ -107,16 +108,16 @@ def test_bad_interpretation():
 
 
 def test_status_readings_grades_by_how_many_readings_agree():
-    assert claims.status_readings([True, True]) == "reproduced"
-    assert claims.status_readings([True, False]) == "partly"  # C13: same tau yes, same -3 dB no
-    assert claims.status_readings([False, False]) == "not reproduced"
+    assert claim_rules.status_readings([True, True]) == "reproduced"
+    assert claim_rules.status_readings([True, False]) == "partly"  # C13: same tau yes, same -3 dB no
+    assert claim_rules.status_readings([False, False]) == "not reproduced"
     with pytest.raises(ValueError, match="at least one"):
-        claims.status_readings([])
+        claim_rules.status_readings([])
 
 
 def test_status_range_needs_the_effect_near_the_edge():
     edge = 430.0
-    assert claims.status_range(300.0, edge) == "reproduced"  # within a factor 2 below the edge
-    assert claims.status_range(edge / claims.RANGE_FACTOR, edge) == "reproduced"
-    assert claims.status_range(1.22, edge) == "partly"  # C16: worse only far below the paper's edge
-    assert claims.status_range(0.0, edge) == "not reproduced"
+    assert claim_rules.status_range(300.0, edge) == "reproduced"  # within a factor 2 below the edge
+    assert claim_rules.status_range(edge / claim_rules.RANGE_FACTOR, edge) == "reproduced"
+    assert claim_rules.status_range(1.22, edge) == "partly"  # C16: worse only far below the paper's edge
+    assert claim_rules.status_range(0.0, edge) == "not reproduced"

@@ -79,7 +79,7 @@ PAPER_S_LOW_HZ = CONFIG.paper_S_band_hz[0]
 PAPER_T_LOW_HZ = CONFIG.paper_T_band_hz[0]
 PAPER_PES_PCT = CONFIG.paper_pes_improvement_pct
 #: Tolerances of the match: the claims rules ``band`` (one-third octave) and ``rel`` (5 %),
-#: :data:`.claims.BAND_FACTOR` and :data:`.claims.REL_TOL` (not imported: see above).
+#: :data:`.claim_rules.BAND_FACTOR` and :data:`.claim_rules.REL_TOL` (not imported: see above).
 EDGE_FACTOR = 2.0 ** (1.0 / 3.0)
 PES_RTOL = 0.05
 

@@ -3,13 +3,13 @@
 Two kinds of rows (column ``kind``):
 
 * ``"claim"`` -- a statement of Kim & Suh (2020) (column ``source``: section, figure or
-  equation), graded with :data:`STATUSES` by the rule named in column ``rule``;
+  equation), graded with :data:`.claim_rules.STATUSES` by the rule named in column ``rule``;
 * ``"check"`` -- an internal check or a design target the study meets by construction (the
   960 Hz crossover is chosen, the Riccati cross-check is ours), graded with
-  :data:`CHECK_STATUSES`.  Checks are never counted as reproduced claims.
+  :data:`.claim_rules.CHECK_STATUSES`.  Checks are never counted as reproduced claims.
 
-Every status comes from a rule function of :mod:`.claim_rules` (re-exported here), none is set
-by hand; the rules are defined there and on the claims page.
+Every status comes from a rule function of :mod:`.claim_rules`, none is set by hand; the rules
+are defined there and on the claims page.
 
 Rows whose paper value is *derived* (the paper states a formula, the study evaluates it with
 the paper's own data) say so in ``paper_value``.
@@ -31,52 +31,13 @@ import pandas as pd
 from ...do.metric import nyquist_metrics, proposition_table
 from ...do.observer import do_controller
 from . import analyses as analysis
-from .claim_rules import (
-    BAND_FACTOR,
-    CHECK_STATUSES,
-    DB_TOL,
-    DB_TOL_PARTLY,
-    PARTLY_FACTOR,
-    RANGE_FACTOR,
-    REL_TOL,
-    RULES,
-    STATUSES,
-    status_band,
-    status_db,
-    status_exact,
-    status_range,
-    status_readings,
-    status_rel,
-    status_yes_no,
-)
+from . import claim_rules as rules
 from .config import CONFIG
 from .interpretation import Interpretation
 from .measures import response_hz
 from .pipeline import design_level_check, noise_gain_of
 
-__all__ = [
-    "STATUSES",
-    "CHECK_STATUSES",
-    "KINDS",
-    "COLUMNS",
-    "RULES",
-    "REL_TOL",
-    "PARTLY_FACTOR",
-    "DB_TOL",
-    "DB_TOL_PARTLY",
-    "BAND_FACTOR",
-    "status_rel",
-    "status_db",
-    "status_band",
-    "status_exact",
-    "status_yes_no",
-    "status_readings",
-    "status_range",
-    "RANGE_FACTOR",
-    "claims_table",
-    "summary",
-    "write_claims",
-]
+__all__ = ["KINDS", "COLUMNS", "claims_table", "summary", "write_claims"]
 
 KINDS = ("claim", "check")
 COLUMNS = (
@@ -99,7 +60,7 @@ _P01 = "notebooks/01_conventional_do.html"
 
 
 def _check(ok: bool) -> str:
-    return CHECK_STATUSES[0] if ok else CHECK_STATUSES[1]
+    return rules.CHECK_STATUSES[0] if ok else rules.CHECK_STATUSES[1]
 
 
 def _hz(f: float) -> str:
@@ -238,8 +199,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "|W1^-1| at 10 Hz",
         "-40 dB",
         f"{v:.2f} dB",
-        RULES["db"],
-        status_db(v, -40.0),
+        rules.RULES["db"],
+        rules.status_db(v, -40.0),
         "eq. (2) with Table 2",
         f"{_P02}#the-weights-eq-2-table-2-figure-6",
     )
@@ -250,8 +211,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "|W1^-1| cutoff (-3 dB)",
         "1 kHz",
         _hz(c),
-        RULES["rel"],
-        status_rel(c, 1000.0),
+        rules.RULES["rel"],
+        rules.status_rel(c, 1000.0),
         "read as the -3 dB point below the 0 dB high-frequency level; the paper's 1 kHz is omega_B* of "
         "Table 2 (the other reading)",
         f"{_P02}#the-weights-eq-2-table-2-figure-6",
@@ -263,8 +224,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "|W2^-1| cutoff (-3 dB)",
         "approx. 500 Hz",
         _hz(c),
-        RULES["rel"],
-        status_rel(c, 500.0),
+        rules.RULES["rel"],
+        rules.status_rel(c, 500.0),
         "read as the -3 dB point below the 0 dB low-frequency level; omega_B* = 7 kHz",
         f"{_P02}#the-weights-eq-2-table-2-figure-6",
     )
@@ -275,8 +236,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "|W2^-1| at 100 kHz",
         "-40 dB",
         f"{v:.2f} dB",
-        RULES["db"],
-        status_db(v, -40.0),
+        rules.RULES["db"],
+        rules.status_db(v, -40.0),
         "the asymptote M = -40 dB is only approached at 100 kHz",
         f"{_P02}#the-weights-eq-2-table-2-figure-6",
     )
@@ -287,8 +248,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "gamma of the LMI design",
         "not reported ('in general, gamma = 1')",
         f"{pq.gamma:.3f}",
-        RULES["rel"],
-        status_rel(pq.gamma, 1.0),
+        rules.RULES["rel"],
+        rules.status_rel(pq.gamma, 1.0),
         "the paper reports no achieved gamma, only that it is 1 in general; graded against 1. Verified "
         "H-infinity norm of the weighted closed loop of eq. (12); with gamma > 1 the guaranteed "
         f"residual is gamma/|W1|, not 1/|W1| (so C6 is this row's gamma read at 10 Hz); {level_txt}",
@@ -304,8 +265,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "|d - d~| / |d| at 10 Hz",
         "0.01",
         f"{res:.4f}",
-        RULES["rel"],
-        status_rel(res, 0.01),
+        rules.RULES["rel"],
+        rules.status_rel(res, 0.01),
         "map w -> w - u_Q = (1-Q)/(1-Q+QP) of the designed Q at 10 Hz",
         f"{_P02}#what-the-norm-guarantees-gamma-w-1-not-1-w-1",
     )
@@ -315,8 +276,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "order of Q",
         "6 (derived: the paper states O(W1) + O(W2) + O(P_r))",
         str(paper.proposed.q_order),
-        RULES["exact"],
-        status_exact(paper.proposed.q_order, 6),
+        rules.RULES["exact"],
+        rules.status_exact(paper.proposed.q_order, 6),
         f"O(Q) = O(W1) + O(W2) + O(P_r) = 2 + 2 + 2 for the paper-level Q (the noise weight of the "
         f"realizable Q adds one state: {study.proposed.q_order})",
         f"{_P02}#lmi-synthesis-of-q-eq-13",
@@ -327,8 +288,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "order of the DO",
         "8 (derived: the paper states O(Q) + O(P_n))",
         str(paper.proposed.order),
-        RULES["exact"],
-        status_exact(paper.proposed.order, 8),
+        rules.RULES["exact"],
+        rules.status_exact(paper.proposed.order, 8),
         f"O(DO) = O(Q) + O(P_n); states of the realized C_DO (eq. 21), paper-level Q "
         f"(realizable Q: {study.proposed.order})",
         f"{_P05}#the-design",
@@ -342,8 +303,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "Q stabilizes the fictitious plant (the Q loop)",
         "yes",
         "yes" if th.stable else "no",
-        RULES["yes/no"],
-        status_yes_no(th.stable, True),
+        rules.RULES["yes/no"],
+        rules.status_yes_no(th.stable, True),
         f"closed-loop spectral abscissa of the loop of eq. (11) {th.spectral_abscissa:.1f} rad/s "
         f"(paper-level Q); realizable Q: {th_r.spectral_abscissa:.1f} rad/s",
         f"{_P02}#theorem-1-q-stabilizes-the-fictitious-plant",
@@ -357,8 +318,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "the stability guarantee covers the realized DO loop (every compensator)",
         "yes (a stability-guaranteed design)",
         f"no: {n_bad} of {len(grid)} grid compensators destabilize it",
-        RULES["yes/no"],
-        status_yes_no(n_bad == 0, True),
+        rules.RULES["yes/no"],
+        rules.status_yes_no(n_bad == 0, True),
         f"Theorem 1 covers the loop of Q and P = P_id/P_n; the realized DO adds the compensator of eq. (20), "
         f"whose stability the eq. (23) search checks candidate by candidate "
         f"(the {it.metric_loop} loop){tag}",
@@ -371,8 +332,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "a conventional DO does not guarantee stability",
         "yes",
         f"yes, unstable above a Q bandwidth of {lim:.0f} Hz" if math.isfinite(lim) else "no",
-        RULES["yes/no"],
-        status_yes_no(math.isfinite(lim), True),
+        rules.RULES["yes/no"],
+        rules.status_yes_no(math.isfinite(lim), True),
         "bisection on the Butterworth Q bandwidth with P_id and the outer controller C (bracket 0.01 %)",
         f"{_P01}#trial-and-error-raising-the-q-bandwidth-destabilizes-the-real-loop",
     )
@@ -383,8 +344,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "compensator poles farther from the origin: a more stable DO",
         "yes",
         "yes" if p1_ok else "no",
-        RULES["yes/no"],
-        status_yes_no(p1_ok, True),
+        rules.RULES["yes/no"],
+        rules.status_yes_no(p1_ok, True),
         f"phase margin of the DO loop, two real poles at tau = k w_c; {p_txt}",
         f"{_P04}#propositions-1-and-2-on-the-hdd-do-loop",
     )
@@ -394,8 +355,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "complex poles lose less margin than real poles",
         "yes",
         "; ".join(f"{reading}: {k} of {n} complex pairs lose less" for reading, (k, n) in p2.items()),
-        RULES["readings"],
-        status_readings(k == n for k, n in p2.values()),
+        rules.RULES["readings"],
+        rules.status_readings(k == n for k, n in p2.values()),
         "'the same filter' read at the same -3 dB frequency and at the same tau; " + p_txt,
         f"{_P04}#propositions-1-and-2-on-the-hdd-do-loop",
     )
@@ -406,8 +367,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "u_Pin/d improved",
         "500 Hz - 3 kHz",
         _band(h["S_band_hz"]),
-        RULES["band"],
-        status_band(h["S_band_hz"], CONFIG.paper_S_band_hz),
+        rules.RULES["band"],
+        rules.status_band(h["S_band_hz"], CONFIG.paper_S_band_hz),
         f"|u_Pin/d| of the proposed DO below that of {ref_txt}; all bands: "
         f"{'; '.join(_band(b) for b in h['S_bands_hz']) or 'none'}{tag}",
         f"{_P05}#sensitivity-u-p-in-d-figure-8",
@@ -418,8 +379,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "y/d improved",
         "430 Hz - 3 kHz",
         _band(h["T_band_hz"]),
-        RULES["band"],
-        status_band(h["T_band_hz"], CONFIG.paper_T_band_hz),
+        rules.RULES["band"],
+        rules.status_band(h["T_band_hz"], CONFIG.paper_T_band_hz),
         f"against {ref_txt}; y = P_id u_Pin, so the ratio of y/d between two designs equals that of u_Pin/d "
         f"and the two bands cannot differ (the paper's 500 Hz and 430 Hz edges are mutually "
         f"inconsistent){tag}",
@@ -433,8 +394,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "y/d slightly worse below the band",
         "yes (small)",
         f"yes, by up to {deg:.2f} dB, below {up_to:.3g} Hz (paper's edge {_hz(edge)})" if worse else "no",
-        RULES["range"],
-        status_range(up_to if worse else 0.0, edge),
+        rules.RULES["range"],
+        rules.status_range(up_to if worse else 0.0, edge),
         f"largest |y/d| ratio (proposed / {it.reference}) below the low edge of the improved band, and "
         f"the highest frequency where it exceeds 0 dB, against the paper's edge{tag}",
         f"{_P05}#torque-transfer-y-d-figure-10",
@@ -447,8 +408,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "the disturbance is clearly reduced in the time response",
         "yes",
         f"u_Pin RMS {rms['proposed']:.4f} A vs {rms[ref]:.4f} A ({100 * (ratio - 1):+.1f} %)",
-        RULES["yes/no"],
-        status_yes_no(ratio < 1.0, True),
+        rules.RULES["yes/no"],
+        rules.status_yes_no(ratio < 1.0, True),
         f"RMS of u_Pin over t >= 50 ms for d(t) of eq. (29), first-order-hold simulation, against {ref_txt}",
         f"{_P05}#time-response-to-d-t-figure-9",
     )
@@ -459,8 +420,8 @@ def claims_table(*, pes_duration_s: float = CONFIG.pes_duration_s, **interpretat
         "accumulated PES improvement",
         f"{CONFIG.paper_pes_improvement_pct:g} %",
         f"{p:.1f} %",
-        RULES["rel"],
-        status_rel(p, CONFIG.paper_pes_improvement_pct),
+        rules.RULES["rel"],
+        rules.status_rel(p, CONFIG.paper_pes_improvement_pct),
         f"{it.disturbance} simulated disturbance, accumulation = {it.accumulation}, against {ref_txt}; exact "
         f"value {h['pes_improvement_analytic_pct']:.1f} %. The paper's Figure 11 is a measured PSD (an HDD "
         f"with its real disturbances); this one is simulated with a stated spectrum{tag}",
@@ -542,8 +503,8 @@ def summary(table: pd.DataFrame) -> str:
     """One line: the counts of claims by status and of checks by status."""
     claims = table[table["kind"] == "claim"]
     checks = table[table["kind"] == "check"]
-    c = ", ".join(f"{s} {int((claims['status'] == s).sum())}" for s in STATUSES)
-    k = ", ".join(f"{s} {int((checks['status'] == s).sum())}" for s in CHECK_STATUSES)
+    c = ", ".join(f"{s} {int((claims['status'] == s).sum())}" for s in rules.STATUSES)
+    k = ", ".join(f"{s} {int((checks['status'] == s).sum())}" for s in rules.CHECK_STATUSES)
     return f"{len(claims)} claims of the paper: {c}; {len(checks)} checks of the study: {k}"
 
 
