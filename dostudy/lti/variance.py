@@ -70,7 +70,11 @@ def output_variance(A, B, C, D) -> float:
     if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
         return math.inf
     Ab, Bb, Cb, _ = balance_arrays(A, B, C)  # an exact similarity: the variance is unchanged
-    X = scipy.linalg.solve_discrete_lyapunov(Ab, Bb @ Bb.T)
+    # the bilinear (Cayley) route to a continuous Lyapunov equation solved by Bartels-Stewart, for
+    # every size: scipy's default below 10 states is the Kronecker solve of (I - A (x) A), whose
+    # conditioning collapses for poles near z = 1 (a loop sampled fast): on the HDD servo loop in
+    # another realization of the same controller it was 11 % off (tests/studies/test_fronts.py)
+    X = scipy.linalg.solve_discrete_lyapunov(Ab, Bb @ Bb.T, method="bilinear")
     return float((Cb @ X @ Cb.T + D @ D.T)[0, 0])
 
 

@@ -236,3 +236,24 @@ def test_verdicts_leave_out_the_paper_level_q():
 def test_operating_points_need_the_named_designs(fronts):
     with pytest.raises(InvalidParameterError, match="not on the fronts"):
         operating_points(fronts.designs)
+
+
+def test_point_is_invariant_to_the_controller_realization():
+    """r1 and both variances of a design do not depend on how its controller is realized."""
+    from dostudy.studies.hdd.fronts import _point
+
+    m, _, _, outer = study_base()
+    C = control.ss(outer.C)
+    rng = np.random.default_rng(3)
+    T = rng.normal(size=(C.nstates, C.nstates)) + 3 * np.eye(C.nstates)
+    Ti = np.linalg.inv(T)
+    C2 = control.ss(Ti @ C.A @ T, 1e3 * (Ti @ C.B), 1e-3 * (C.C @ T), C.D)  # similarity and input scaling
+    a = _point(DesignSpec(C), m.params, 200_000.0)
+    b = _point(DesignSpec(C2), m.params, 200_000.0)
+    assert a["stable"] and b["stable"]
+    # the similarity (condition number ~7e6 after balancing, a 1e3 input scaling) costs up to 3e-5 in
+    # the ZOH discretization and the bilinear Lyapunov solve (a Schur solver, slycot's SB03MD, gets
+    # 1e-7); the defect this guards against, scipy's Kronecker solve below 10 states, was 11 % off on
+    # the PES variance and a factor 12 on the noise variance
+    for k in ("r1", "pes_variance", "noise_variance"):
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-4, err_msg=k)
