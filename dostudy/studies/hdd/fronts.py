@@ -46,14 +46,13 @@ from ...lti.margins import OpenLoop
 from ...lti.modulus import modulus_margin_exact
 from ...models.hdd import hdd_models
 from ...models.params import HDDParameters
-from ...servo.outer import outer_loop
 from ...validation import check_int
 from ..sweep import EXECUTORS, sweep
 from .config import CONFIG
 from .front_readings import read_front
 from .interpretation import INTERPRETATION_OPTIONS
 from .measures import UNSTABLE_METRICS, stationary_variance
-from .pipeline import noise_gain_of, q_design_at, realize_proposed, study_base
+from .pipeline import noise_gain_of, q_design_at, realize_proposed, study_base, study_outer_loop
 from .robustness import DesignSpec, perturbed_parameters, scale_axis
 
 __all__ = [
@@ -184,15 +183,7 @@ def _spec(recipe: tuple) -> DesignSpec:
         (fc,) = args
         if fc == float(outer.crossover_hz):
             return DesignSpec(outer.C)
-        C = outer_loop(
-            m.P_n,
-            m.P_id,
-            crossover_hz=fc,
-            regulator_zeta=CONFIG.regulator_zeta,
-            estimator_ratio=CONFIG.estimator_ratio,
-            estimator_zeta=CONFIG.estimator_zeta,
-        ).C
-        return DesignSpec(C)
+        return DesignSpec(study_outer_loop(fc).C)
     if kind == "conventional":
         family, order, bw = args
         return DesignSpec(outer.C, conventional_do(m.P_n, bandwidth_hz=bw, order=order, family=family))
@@ -451,20 +442,11 @@ def _refined(designs: pd.DataFrame, cands: list[FrontCandidate], seen: set) -> l
             if front[i] or front[i + 1]:
                 mid = float(np.sqrt(par[i] * par[i + 1]))
                 c0 = by_name[g.design.iloc[i]]
-                c = (
-                    _retuned(mid)
-                    if c0.kind == "outer_retuned"
-                    else _conventional(*_family_order(c0.group), mid)
-                )
+                c = _candidate_like(c0, mid)
                 if c.design not in seen:
                     seen.add(c.design)
                     new.append(c)
     return new
-
-
-def _family_order(group: str) -> tuple[str, int]:
-    words = group.replace(",", "").split()  # "conventional DO, <family> order <n>"
-    return words[2], int(words[4])
 
 
 def evaluate_fronts(options: FrontOptions = FrontOptions(), *, progress=None) -> Fronts:
@@ -508,7 +490,8 @@ def evaluate_fronts(options: FrontOptions = FrontOptions(), *, progress=None) ->
 def _candidate_like(c: FrontCandidate, parameter_hz: float) -> FrontCandidate:
     if c.kind == "outer_retuned":
         return _retuned(parameter_hz)
-    return _conventional(*_family_order(c.group), parameter_hz)
+    _, family, order, _ = c.recipe  # ("conventional", family, order, bandwidth_hz)
+    return _conventional(family, order, parameter_hz)
 
 
 def refine_at(

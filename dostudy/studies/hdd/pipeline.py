@@ -34,6 +34,7 @@ __all__ = [
     "Study",
     "StudyBase",
     "study_base",
+    "study_outer_loop",
     "build_study",
     "design_level_check",
     "realizable_level",
@@ -118,15 +119,24 @@ def study_base() -> StudyBase:
     """The models, the Table 2 weights and the outer loop of :data:`CONFIG` (cached)."""
     m = hdd_models()
     W1, W2 = table2_weights()
-    outer = outer_loop(
+    return StudyBase(m, W1, W2, study_outer_loop(CONFIG.outer_crossover_hz, m))
+
+
+def study_outer_loop(crossover_hz: float, models: HDDModels | None = None) -> OuterLoop:
+    """The outer controller of eq. (28) with the study's pole choices, at a crossover [Hz].
+
+    The same design as :func:`study_base`'s (``CONFIG.regulator_zeta``, ``estimator_ratio``,
+    ``estimator_zeta``) at another crossover: the outer loop re-tuned (:mod:`.fronts`).
+    """
+    m = hdd_models() if models is None else models
+    return outer_loop(
         m.P_n,
         m.P_id,
-        crossover_hz=CONFIG.outer_crossover_hz,
+        crossover_hz=crossover_hz,
         regulator_zeta=CONFIG.regulator_zeta,
         estimator_ratio=CONFIG.estimator_ratio,
         estimator_zeta=CONFIG.estimator_zeta,
     )
-    return StudyBase(m, W1, W2, outer)
 
 
 @functools.lru_cache(maxsize=16)
